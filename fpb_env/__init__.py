@@ -1,0 +1,26 @@
+"""fpb_env: exact simulation and control of bridges isolated with friction pendulum bearings.
+
+Wang, Chung & Liao (1998): exact discrete state space with piecewise-linear loads and the
+shear-balance stick/slip solution at a constant step. SI units throughout.
+"""
+
+from __future__ import annotations
+
+from .assembly import FrictionElement, StructuralModel, assemble
+from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
+from .friction import CoulombFriction, MokhaFriction
+from .ground_motion import GroundMotion
+from .modal import ModalResult, modal_analysis
+from .presets import paper_bridge
+from .results import SimulationResult
+from .simulator import Stepper, simulate
+from .state_space import ContinuousSystem, DiscreteSystem, continuous_system, discretize
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Abutment", "Bearing", "BridgeSpec", "ContinuousSystem", "CoulombFriction", "Damping",
+    "DiscreteSystem", "FrictionElement", "GroundMotion", "MemberSection", "ModalResult",
+    "MokhaFriction", "SimulationResult", "Stepper", "StructuralModel", "assemble",
+    "continuous_system", "discretize", "modal_analysis", "paper_bridge", "simulate",
+]  # fmt: skip

@@ -1,0 +1,258 @@
+"""Bridge description: frozen, validated specifications in SI units.
+
+Units: lengths [m], areas [m^2], second moments [m^4], moduli [Pa], densities [kg/m^3],
+forces [N], stiffnesses [N/m], damping coefficient ``beta`` [s].
+
+Geometry and sign conventions: the deck runs along +x from the left abutment (A1) to the right
+abutment; pier ``i`` (0-based) stands under the joint between span ``i`` and span ``i + 1``, so a
+bridge with ``n`` spans has ``n - 1`` piers. Displacements are relative to the ground, positive +x.
+
+Glossary: ``n_dof`` number of DOFs; ``q``, ``q_dot`` DOF displacements and velocities relative to
+the ground [m, m/s]; ``W`` normal load of a bearing [N]; ``R`` radius of curvature [m]; ``mu``
+friction coefficient [-]; ``ag`` ground acceleration [m/s^2]; ``dt`` integration step [s];
+``gamma`` abutment-to-pier stiffness ratio (abutment spring = gamma x 3EI/h^3 of the adjacent pier);
+``weight_ratio`` (the paper's beta) scales the deck mass and, by default, the bearing loads.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from .friction import CoulombFriction, FrictionLaw, MokhaFriction
+
+
+def _positive(name: str, value: float, *, allow_inf: bool = False) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a number, got {value!r}") from exc
+    if math.isnan(x) or x <= 0.0 or (math.isinf(x) and not allow_inf):
+        raise ValueError(f"{name} must be positive{'' if allow_inf else ' and finite'}, got {value!r}")
+    return x
+
+
+@dataclass(frozen=True)
+class MemberSection:
+    """Cross-section and material of a frame member.
+
+    Parameters
+    ----------
+    area : float
+        Cross-section area [m^2].
+    inertia : float
+        Second moment of area about the bending axis [m^4].
+    elastic_modulus : float
+        Young's modulus [Pa].
+    density : float
+        Mass density [kg/m^3].
+    """
+
+    area: float
+    inertia: float
+    elastic_modulus: float
+    density: float
+
+    def __post_init__(self) -> None:
+        for name in ("area", "inertia", "elastic_modulus", "density"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+
+
+@dataclass(frozen=True)
+class Bearing:
+    """The support of the deck on one pier top.
+
+    Parameters
+    ----------
+    kind : {"fpb", "pinned"}
+        ``"fpb"``: friction pendulum bearing (pendulum spring W/R plus friction, eq. 3-5);
+        ``"pinned"``: deck and pier top share the horizontal DOF (the conventional bridge).
+    radius : float
+        Radius of curvature R [m]; ``inf`` is a flat slider (no restoring stiffness).
+    friction : CoulombFriction or MokhaFriction
+        Friction law of the sliding interface.
+    vertical_load : float or None
+        Normal load W_i [N] before the weight ratio is applied; None takes the static deck reaction.
+    """
+
+    kind: str = "fpb"
+    radius: float = 0.778
+    friction: FrictionLaw = field(default_factory=lambda: MokhaFriction(0.0374, 0.0281, 13.5))
+    vertical_load: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("fpb", "pinned"):
+            raise ValueError(f"bearing kind must be 'fpb' or 'pinned', got {self.kind!r}")
+        object.__setattr__(self, "radius", _positive("radius", self.radius, allow_inf=True))
+        if not isinstance(self.friction, CoulombFriction | MokhaFriction):
+            raise TypeError(f"friction must be CoulombFriction or MokhaFriction, got {self.friction!r}")
+        if self.vertical_load is not None:
+            object.__setattr__(self, "vertical_load", _positive("vertical_load", self.vertical_load))
+
+
+@dataclass(frozen=True)
+class Abutment:
+    """Horizontal support of one deck end.
+
+    Parameters
+    ----------
+    kind : {"roller", "hinge", "device"}
+        ``"roller"``: free to slide; ``"hinge"``: held (rigid, or a spring if
+        ``stiffness_ratio`` is finite: the paper's flexible abutment); ``"device"``: a semi-active
+        slip-force device between the deck end and the abutment, a friction element whose
+        capacity is ``level x device_capacity``.
+    stiffness_ratio : float
+        gamma: the abutment spring is gamma x 3EI/h^3 of the adjacent pier [-]; ``inf`` is rigid.
+    device_capacity : float
+        Slip force of the device at level 1 [N] (``"device"`` only).
+    node_mass : float
+        Lumped mass of the abutment node behind a device on a flexible abutment [kg]; it keeps
+        that DOF from being massless (A* needs M^-1).
+    """
+
+    kind: str = "roller"
+    stiffness_ratio: float = math.inf
+    device_capacity: float = 15.1e6
+    node_mass: float = 10.0e3
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("roller", "hinge", "device"):
+            raise ValueError(f"abutment kind must be 'roller', 'hinge' or 'device', got {self.kind!r}")
+        object.__setattr__(
+            self, "stiffness_ratio", _positive("stiffness_ratio", self.stiffness_ratio, allow_inf=True)
+        )
+        object.__setattr__(self, "device_capacity", _positive("device_capacity", self.device_capacity))
+        object.__setattr__(self, "node_mass", _positive("node_mass", self.node_mass))
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Inherent damping model.
+
+    Parameters
+    ----------
+    kind : {"stiffness", "rayleigh", "modal"}
+        ``"stiffness"``: C = beta K on the K of the configuration (springs included);
+        ``"rayleigh"``: C = alpha M + beta K; ``"modal"``: the same ``ratio`` in every mode.
+    beta : float
+        Stiffness coefficient [s].
+    alpha : float
+        Mass coefficient [1/s] (Rayleigh only).
+    ratio : float
+        Modal damping ratio [-] (modal only).
+    """
+
+    kind: str = "stiffness"
+    beta: float = 0.00148
+    alpha: float = 0.0
+    ratio: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("stiffness", "rayleigh", "modal"):
+            raise ValueError(f"damping kind must be 'stiffness', 'rayleigh' or 'modal', got {self.kind!r}")
+        for name in ("beta", "alpha", "ratio"):
+            x = float(getattr(self, name))
+            if not math.isfinite(x) or x < 0.0:
+                raise ValueError(f"damping {name} must be non-negative and finite, got {x!r}")
+            object.__setattr__(self, name, x)
+
+
+@dataclass(frozen=True)
+class BridgeSpec:
+    """A straight multi-span bridge in its longitudinal direction.
+
+    Parameters
+    ----------
+    spans : tuple of float
+        Span lengths [m], left to right; ``len(spans) - 1`` piers.
+    deck : MemberSection
+        Deck section (axial and bending).
+    pier_heights : tuple of float
+        Height of each pier [m] (fixed base).
+    pier : MemberSection
+        Pier section (Euler-Bernoulli).
+    bearings : tuple of Bearing
+        One per pier.
+    left_abutment, right_abutment : Abutment
+        Deck-end supports.
+    damping : Damping
+        Inherent damping.
+    weight_ratio : float
+        The paper's beta: scales the deck mass and (if ``scale_bearing_loads``) the bearing loads.
+    scale_bearing_loads : bool
+        Scale W_i with the weight ratio (physically consistent; default) or hold them.
+    elements_per_span, elements_per_pier : int
+        Mesh density.
+    mass_model : {"consistent", "lumped"}
+        Element mass matrices; lumped rotational DOFs are condensed statically.
+    ground_load : {"free", "complete"}
+        ``"free"``: -M_ff r_f ag on the free DOFs (the paper's eq. 8); ``"complete"``: also the
+        -M_fr r_r ag coupling of the moving supports.
+    gravity : float
+        Acceleration of gravity for the bearing-load convention [m/s^2].
+    name : str
+        A label.
+    """
+
+    spans: tuple[float, ...]
+    deck: MemberSection
+    pier_heights: tuple[float, ...]
+    pier: MemberSection
+    bearings: tuple[Bearing, ...]
+    left_abutment: Abutment = field(default_factory=Abutment)
+    right_abutment: Abutment = field(default_factory=Abutment)
+    damping: Damping = field(default_factory=Damping)
+    weight_ratio: float = 1.0
+    scale_bearing_loads: bool = True
+    elements_per_span: int = 1
+    elements_per_pier: int = 1
+    mass_model: str = "consistent"
+    ground_load: str = "free"
+    gravity: float = 9.81
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        spans = tuple(_positive(f"spans[{i}]", s) for i, s in enumerate(self.spans))
+        if len(spans) < 1:
+            raise ValueError("spans must hold at least one span length")
+        heights = tuple(_positive(f"pier_heights[{i}]", h) for i, h in enumerate(self.pier_heights))
+        if len(heights) != len(spans) - 1:
+            raise ValueError(
+                f"pier_heights must have len(spans) - 1 = {len(spans) - 1} entries, got {len(heights)}"
+            )
+        if len(self.bearings) != len(heights):
+            raise ValueError(f"bearings must have one entry per pier ({len(heights)}), got {len(self.bearings)}")
+        object.__setattr__(self, "spans", spans)
+        object.__setattr__(self, "pier_heights", heights)
+        object.__setattr__(self, "bearings", tuple(self.bearings))
+        object.__setattr__(self, "weight_ratio", _positive("weight_ratio", self.weight_ratio))
+        object.__setattr__(self, "gravity", _positive("gravity", self.gravity))
+        for name in ("elements_per_span", "elements_per_pier"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+                raise ValueError(f"{name} must be a positive integer, got {n!r}")
+        if self.mass_model not in ("consistent", "lumped"):
+            raise ValueError(f"mass_model must be 'consistent' or 'lumped', got {self.mass_model!r}")
+        if self.ground_load not in ("free", "complete"):
+            raise ValueError(f"ground_load must be 'free' or 'complete', got {self.ground_load!r}")
+        if not heights and self.left_abutment.kind == "roller" and self.right_abutment.kind == "roller":
+            raise ValueError("a single span on two rollers has no horizontal support")
+
+    @property
+    def n_piers(self) -> int:
+        """Number of piers."""
+        return len(self.pier_heights)
+
+    @property
+    def length(self) -> float:
+        """Total deck length [m]."""
+        return float(sum(self.spans))
+
+    @property
+    def deck_mass(self) -> float:
+        """Deck mass including the weight ratio [kg]."""
+        return self.weight_ratio * self.deck.density * self.deck.area * self.length
+
+    def with_(self, **changes) -> BridgeSpec:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)

@@ -1,0 +1,75 @@
+"""Energy balance of a simulated response (relative-motion form of eq. 8).
+
+Multiplying eq. 8 by q_dot and integrating:
+
+    E_input = E_kinetic + E_strain + E_damping + E_friction
+
+with ``E_input = int q_dot' E ag dt``, ``E_kinetic = q_dot' M q_dot / 2``, ``E_strain = q' K q / 2``
+(pendulum springs included), ``E_damping = int q_dot' C q_dot dt`` and
+``E_friction = -int v' f dt`` (dissipated, >= 0). Units [J].
+
+Within a step the simulator's trajectory is the exact solution for loads linear in time, so the
+integrals are evaluated on that trajectory by Gauss-Legendre quadrature inside every step (the
+state at each node from the augmented exponential), not by a trapezoid on the step grid, which
+would miss the high modes. The residual is then only the quadrature error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .state_space import foh_matrices
+
+GAUSS_POINTS = 6
+
+
+@dataclass(frozen=True)
+class EnergyTerms:
+    """Cumulative energy histories [J], shape ``(n_steps + 1,)``."""
+
+    input: np.ndarray
+    kinetic: np.ndarray
+    strain: np.ndarray
+    damping: np.ndarray
+    friction: np.ndarray
+
+    @property
+    def residual(self) -> float:
+        """max_t |input - (kinetic + strain + damping + friction)| / max_t |input| [-]."""
+        bal = self.input - (self.kinetic + self.strain + self.damping + self.friction)
+        top = np.max(np.abs(self.input))
+        return float(np.max(np.abs(bal)) / top) if top > 0 else 0.0
+
+
+def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.ndarray) -> EnergyTerms:
+    """Energy terms of a response ``Z`` (state), ``F`` (friction forces), ``ag`` on the step grid."""
+    n = model.n_dof
+    q, qd = Z[:, :n], Z[:, n:]
+    M, C, K = model.mass, model.damping, model.stiffness
+    kinetic = 0.5 * np.einsum("ti,ij,tj->t", qd, M, qd)
+    strain = 0.5 * np.einsum("ti,ij,tj->t", q, K, q)
+    steps = Z.shape[0] - 1
+    e_in = np.zeros(steps)
+    e_damp = np.zeros(steps)
+    e_fric = np.zeros(steps)
+    if steps > 0:
+        G = np.column_stack([system.B_f, system.B_g])
+        P = np.column_stack([F, ag])  # loads, linear within each step
+        p0, slope = P[:-1], np.diff(P, axis=0) / dt
+        x, w = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+        B, E = model.friction_location, model.ground_load
+        for xi, wi in zip(x, w, strict=True):
+            tau = 0.5 * dt * (xi + 1.0)
+            Phi, G1, G2 = foh_matrices(system.A, G, tau)
+            zt = Z[:-1] @ Phi.T + p0 @ G1.T + slope @ G2.T
+            vt = zt[:, n:]
+            pt = p0 + slope * tau
+            e_in += wi * (vt @ E) * pt[:, -1]
+            e_damp += wi * np.einsum("ti,ij,tj->t", vt, C, vt)
+            e_fric -= wi * np.einsum("ti,ti->t", vt @ B, pt[:, :-1])
+        h = 0.5 * dt
+        e_in, e_damp, e_fric = h * e_in, h * e_damp, h * e_fric
+    cum = lambda a: np.concatenate([[0.0], np.cumsum(a)])  # noqa: E731
+    return EnergyTerms(cum(e_in), kinetic, strain, cum(e_damp), cum(e_fric))

@@ -1,0 +1,277 @@
+"""Ground motions: a uniformly sampled horizontal ground acceleration.
+
+Units: acceleration [m/s^2], velocity [m/s], displacement [m], time [s]. Other units appear only
+at input/output with a suffix in the name (``pga_g``). Sign: positive in the bridge's +x
+(longitudinal) direction; ground velocity and displacement are the time integrals of the
+acceleration with the same sign, starting from rest (zero at t = 0).
+The first sample is at t = 0; between samples the acceleration is linear (the paper's eq. 14b).
+After the last sample the acceleration is zero.
+
+Every transformation (:meth:`GroundMotion.scaled`, :meth:`GroundMotion.resample`, ...) returns a
+new :class:`GroundMotion`; a record is never modified in place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .units import STANDARD_GRAVITY
+
+
+@dataclass(frozen=True)
+class GroundMotion:
+    """A ground acceleration history sampled at a constant interval.
+
+    Parameters
+    ----------
+    acceleration : array_like
+        Ground acceleration samples [m/s^2], first sample at t = 0.
+    dt : float
+        Sample interval [s].
+    name : str
+        A label (record name).
+    metadata : dict, optional
+        Anything else (event, station, source, ...). Copied, never modified.
+    """
+
+    acceleration: np.ndarray
+    dt: float
+    name: str = ""
+    metadata: dict[str, Any] | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        try:
+            acc = np.array(self.acceleration, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(
+                f"acceleration must be numeric, got {type(self.acceleration)!r}"
+            ) from exc
+        if acc.ndim != 1:
+            raise ValueError(f"acceleration must be 1-D, got shape {acc.shape}")
+        if acc.size < 2:
+            raise ValueError(f"acceleration needs at least 2 samples, got {acc.size}")
+        bad = ~np.isfinite(acc)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(
+                f"acceleration of ground motion {self.name!r} has a non-finite value "
+                f"{acc[i]!r} at sample {i}"
+            )
+        try:
+            dt = float(self.dt)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"dt must be a number, got {self.dt!r}") from exc
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"dt must be positive and finite, got {self.dt!r}")
+        acc.setflags(write=False)
+        object.__setattr__(self, "acceleration", acc)
+        object.__setattr__(self, "dt", dt)
+        object.__setattr__(self, "name", str(self.name))
+        object.__setattr__(self, "metadata", dict(self.metadata) if self.metadata else {})
+
+    # --- basic properties -------------------------------------------------------------
+    @property
+    def n_samples(self) -> int:
+        """Number of samples."""
+        return int(self.acceleration.size)
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return np.arange(self.n_samples) * self.dt
+
+    @property
+    def duration(self) -> float:
+        """Time of the last sample [s]."""
+        return (self.n_samples - 1) * self.dt
+
+    @property
+    def pga(self) -> float:
+        """Peak ground acceleration [m/s^2]."""
+        return float(np.max(np.abs(self.acceleration)))
+
+    @property
+    def pga_g(self) -> float:
+        """Peak ground acceleration [g]."""
+        return self.pga / STANDARD_GRAVITY
+
+    def sample(self, t: np.ndarray) -> np.ndarray:
+        """Acceleration at times ``t`` [s], linear between samples, zero outside the record."""
+        t_arr = np.asarray(t, dtype=float)
+        return np.interp(t_arr, self.time, self.acceleration, left=0.0, right=0.0)
+
+    # --- equality -----------------------------------------------------------------------
+    def __eq__(self, other: object) -> bool:
+        """Same name, same dt and identical samples (metadata is not compared)."""
+        if not isinstance(other, GroundMotion):
+            return NotImplemented
+        return (
+            self.name == other.name
+            and self.dt == other.dt
+            and np.array_equal(self.acceleration, other.acceleration)
+        )
+
+    def __hash__(self) -> int:
+        return hash((self.name, self.dt, self.acceleration.tobytes()))
+
+    # --- integrals and intensity measures -----------------------------------------------
+    @property
+    def velocity(self) -> np.ndarray:
+        """Ground velocity at the sample times [m/s].
+
+        Exact integral of the piecewise-linear acceleration (the trapezoid rule), starting from
+        rest, with no baseline correction.
+        """
+        a = self.acceleration
+        v = np.zeros_like(a)
+        np.cumsum(0.5 * self.dt * (a[1:] + a[:-1]), out=v[1:])
+        return v
+
+    @property
+    def displacement(self) -> np.ndarray:
+        """Ground displacement at the sample times [m].
+
+        Exact double integral of the piecewise-linear acceleration,
+        ``d[i+1] = d[i] + v[i] dt + dt^2 (a[i]/3 + a[i+1]/6)``, starting from rest, with no
+        baseline correction.
+        """
+        a, dt = self.acceleration, self.dt
+        v = self.velocity
+        d = np.zeros_like(a)
+        np.cumsum(v[:-1] * dt + dt * dt * (a[:-1] / 3.0 + a[1:] / 6.0), out=d[1:])
+        return d
+
+    @property
+    def pgv(self) -> float:
+        """Peak ground velocity [m/s]: max ``|velocity|`` (no baseline correction)."""
+        return float(np.max(np.abs(self.velocity)))
+
+    @property
+    def pgd(self) -> float:
+        """Peak ground displacement [m]: max ``|displacement|`` (no baseline correction)."""
+        return float(np.max(np.abs(self.displacement)))
+
+    def _cumulative_arias(self) -> np.ndarray:
+        """Cumulative Arias intensity at the sample times [m/s] (exact for linear segments)."""
+        a = self.acceleration
+        seg = (self.dt / 3.0) * (a[:-1] ** 2 + a[:-1] * a[1:] + a[1:] ** 2)
+        cum = np.zeros_like(a)
+        np.cumsum(seg, out=cum[1:])
+        return cum * (np.pi / (2.0 * STANDARD_GRAVITY))
+
+    @property
+    def arias_intensity(self) -> float:
+        """Arias intensity ``pi/(2 g) * integral of a(t)^2 dt`` [m/s].
+
+        The integral is exact for the piecewise-linear acceleration.
+        """
+        return float(self._cumulative_arias()[-1])
+
+    def significant_duration(self, lo: float = 0.05, hi: float = 0.95) -> float:
+        """Significant duration [s]: time from ``lo`` to ``hi`` fractions of the Arias intensity.
+
+        Parameters
+        ----------
+        lo, hi : float
+            Fractions of the total Arias intensity [-], ``0 <= lo < hi <= 1``
+            (default 5 %-95 %, the D5-95 duration).
+
+        Returns
+        -------
+        float
+            ``t(hi) - t(lo)`` [s], each time linearly interpolated on the Husid curve.
+        """
+        lo_f, hi_f = float(lo), float(hi)
+        if not (0.0 <= lo_f < hi_f <= 1.0):
+            raise ValueError(f"need 0 <= lo < hi <= 1, got lo={lo!r}, hi={hi!r}")
+        cum = self._cumulative_arias()
+        if cum[-1] <= 0.0:
+            raise ValueError(f"ground motion {self.name!r} is all zeros: no significant duration")
+        husid = cum / cum[-1]
+
+        def crossing(level: float) -> float:
+            i = int(np.searchsorted(husid, level, side="left"))
+            if i == 0:
+                return 0.0
+            i = min(i, self.n_samples - 1)
+            frac = (level - husid[i - 1]) / (husid[i] - husid[i - 1])
+            return (i - 1 + frac) * self.dt
+
+        return crossing(hi_f) - crossing(lo_f)
+
+    # --- transformations (each returns a new GroundMotion) ------------------------------
+    def _derived(self, acceleration: np.ndarray, dt: float, **metadata: Any) -> GroundMotion:
+        return GroundMotion(acceleration, dt, self.name, {**(self.metadata or {}), **metadata})
+
+    def scaled(self, factor: float) -> GroundMotion:
+        """Amplitude scaled by ``factor`` [-] (> 0); metadata ``scale_factor`` accumulates."""
+        f = _positive("factor", factor)
+        total = float((self.metadata or {}).get("scale_factor", 1.0)) * f
+        return self._derived(self.acceleration * f, self.dt, scale_factor=total)
+
+    def scaled_to_pga(self, pga_g: float) -> GroundMotion:
+        """Amplitude scaled so that the peak ground acceleration is ``pga_g`` [g] (> 0)."""
+        target = _positive("pga_g", pga_g) * STANDARD_GRAVITY
+        if self.pga == 0.0:
+            raise ValueError(f"ground motion {self.name!r} is all zeros: cannot scale it to a PGA")
+        return self.scaled(target / self.pga)
+
+    def resample(self, dt: float) -> GroundMotion:
+        """Linear interpolation onto the step ``dt`` [s].
+
+        Samples at 0, dt, 2 dt, ... up to the last one <= :attr:`duration` (the end time is kept
+        when it is a multiple of ``dt``). No anti-alias filter is applied when down-sampling.
+        """
+        new_dt = _positive("dt", dt)
+        n = int(np.floor(self.duration / new_dt + 1e-9)) + 1
+        if n < 2:
+            raise ValueError(
+                f"dt={dt!r} s is longer than the duration {self.duration!r} s of {self.name!r}"
+            )
+        t = np.arange(n) * new_dt
+        acc = np.interp(t, self.time, self.acceleration)
+        return self._derived(acc, new_dt, resampled_from_dt=self.dt)
+
+    def with_tail(self, seconds: float) -> GroundMotion:
+        """Zeros appended for ``seconds`` [s] (rounded up to whole steps) of free vibration."""
+        s = float(seconds)
+        if not np.isfinite(s) or s < 0.0:
+            raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
+        n = int(np.ceil(s / self.dt - 1e-9))
+        acc = np.concatenate([self.acceleration, np.zeros(n)])
+        tail = float((self.metadata or {}).get("tail_s", 0.0)) + n * self.dt
+        return self._derived(acc, self.dt, tail_s=tail)
+
+    def time_scaled(self, factor: float) -> GroundMotion:
+        """Same samples applied at the step ``dt * factor`` [s] (factor > 0).
+
+        ``factor = 0.5`` applies 0.02 s samples at 0.01 s (the paper's use of El Centro):
+        the record is compressed in time, its frequencies doubled, its PGA unchanged.
+        """
+        f = _positive("factor", factor)
+        total = float((self.metadata or {}).get("time_scale_factor", 1.0)) * f
+        return self._derived(self.acceleration, self.dt * f, time_scale_factor=total)
+
+    def truncated(self, t_end: float) -> GroundMotion:
+        """The samples at times <= ``t_end`` [s] (needs ``t_end >= dt``; beyond the end: all)."""
+        t = float(t_end)
+        if not np.isfinite(t) or t < self.dt * (1.0 - 1e-9):
+            raise ValueError(
+                f"t_end must be finite and >= dt={self.dt!r} s (2 samples), got {t_end!r}"
+            )
+        n = min(int(np.floor(t / self.dt + 1e-9)) + 1, self.n_samples)
+        return self._derived(self.acceleration[:n], self.dt)
+
+
+def _positive(name: str, value: float) -> float:
+    """``value`` as a float, or ValueError naming ``name`` if it is not finite and > 0."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from exc
+    if not np.isfinite(v) or v <= 0.0:
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return v

@@ -1,0 +1,131 @@
+"""The paper's bridge (Wang, Chung & Liao 1998, Table I) with the identified parameters.
+
+Every default here is the identified model of ``shared/paper/bridge_spec.json`` (fitted to all
+75 nonzero Table II entries; rms log error 0.0155): three 29.7 m spans, 8.0 m piers, one
+consistent-mass element per member, C = beta K with beta = 0.00148 s, W/2 = 3850 kN per bearing,
+R = 0.778 m, Mokha friction mu_max = 0.0374, mu_min = 0.0281, a = 13.5 s/m, ground load on the
+free DOFs. Units SI.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
+from .friction import CoulombFriction, FrictionLaw, MokhaFriction
+
+W_SUPERSTRUCTURE = 7.7e6  # [N], the paper's W = 7700 kN (bearing-load convention only)
+GRAVITY = 9.81  # [m/s^2], the spec's g
+DECK = MemberSection(area=3.57, inertia=2.08, elastic_modulus=20.67e9, density=2400.0)  # Table I
+PIER = MemberSection(area=4.09, inertia=0.64, elastic_modulus=20.67e9, density=2400.0)  # Table I
+DEVICE_CAPACITY = 2.0 * W_SUPERSTRUCTURE  # [N], 2 W: never slips under the paper's records
+
+VARIANTS: dict[str, dict[str, Any]] = {
+    "identified": {
+        "spans": (29.7, 29.7, 29.7),  # [m]
+        "beta": 0.00148,  # [s]
+        "radius": 0.778,  # [m]
+        "friction": MokhaFriction(mu_max=0.0374, mu_min=0.0281, rate=13.5),
+    },
+    "round_values": {
+        "spans": (30.0, 30.0, 30.0),
+        "beta": 0.0016,
+        "radius": 0.77,
+        "friction": MokhaFriction(mu_max=0.038, mu_min=0.027, rate=15.0),
+    },
+    "coulomb": {
+        "spans": (29.7, 29.7, 29.7),
+        "beta": 0.0015,
+        "radius": 0.7725,
+        "friction": CoulombFriction(mu=0.0344),
+    },
+}
+CONFIGURATIONS = ("conventional", "isolated", "hinged", "device")
+_OVERRIDES = {
+    "variant", "abutment_stiffness_ratio", "weight_ratio", "scale_bearing_loads", "friction",
+    "radius", "vertical_load", "elements_per_span", "elements_per_pier", "mass_model", "damping",
+    "ground_load", "spans", "pier_height", "device_capacity", "abutment_node_mass", "gravity",
+}  # fmt: skip
+
+
+def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpec:
+    """The paper's three-span bridge.
+
+    Parameters
+    ----------
+    configuration : {"conventional", "isolated", "hinged", "device"}
+        ``"conventional"``: deck pinned to the pier tops, rollers at both abutments;
+        ``"isolated"``: FPB at both pier tops, rollers; ``"hinged"``: FPB, and the left abutment
+        (next to pier 1) a hinge; ``"device"``: FPB, and a slip-force device at the left
+        abutment (the environment's abutment constraint).
+    **overrides
+        ``variant`` ("identified", "round_values", "coulomb"); ``abutment_stiffness_ratio``
+        (gamma: the left hinge or device made flexible, gamma x 3EI/h^3); ``weight_ratio`` (the
+        paper's beta); ``scale_bearing_loads`` (bool); ``friction`` ("mokha", "coulomb" or a
+        friction law); ``radius`` [m]; ``vertical_load`` (W_i [N], or "static" for the
+        continuous-beam reaction); ``elements_per_span``, ``elements_per_pier``; ``mass_model``;
+        ``damping`` (a Damping or beta [s]); ``ground_load`` ("free" or "complete"); ``spans``
+        [m]; ``pier_height`` [m]; ``device_capacity`` [N]; ``abutment_node_mass`` [kg];
+        ``gravity`` [m/s^2].
+    """
+    if configuration not in CONFIGURATIONS:
+        raise ValueError(f"configuration must be one of {CONFIGURATIONS}, got {configuration!r}")
+    unknown = set(overrides) - _OVERRIDES
+    if unknown:
+        raise TypeError(f"paper_bridge() got unknown override(s) {sorted(unknown)}; known: {sorted(_OVERRIDES)}")
+    variant = overrides.get("variant", "identified")
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {sorted(VARIANTS)}, got {variant!r}")
+    v = VARIANTS[variant]
+    friction: FrictionLaw | str = overrides.get("friction", v["friction"])
+    if friction == "mokha":
+        friction = VARIANTS["identified"]["friction"] if variant == "coulomb" else v["friction"]
+    elif friction == "coulomb":
+        friction = VARIANTS["coulomb"]["friction"]
+    elif isinstance(friction, str):
+        raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
+    gravity = overrides.get("gravity", GRAVITY)
+    load = overrides.get("vertical_load", W_SUPERSTRUCTURE / 2)
+    load = None if load == "static" else load
+    radius = overrides.get("radius", v["radius"])
+    kind = "pinned" if configuration == "conventional" else "fpb"
+    bearings = tuple(Bearing(kind, radius, friction, load) for _ in range(2))
+    gamma = overrides.get("abutment_stiffness_ratio", math.inf)
+    if gamma != math.inf and configuration not in ("hinged", "device"):
+        raise ValueError(
+            f"abutment_stiffness_ratio applies to the 'hinged' or 'device' configuration, got {configuration!r}"
+        )
+    left = Abutment("roller")
+    if configuration == "hinged":
+        left = Abutment("hinge", stiffness_ratio=gamma)
+    elif configuration == "device":
+        left = Abutment(
+            "device",
+            stiffness_ratio=gamma,
+            device_capacity=overrides.get("device_capacity", DEVICE_CAPACITY),
+            node_mass=overrides.get("abutment_node_mass", 10.0e3),
+        )
+    damping = overrides.get("damping", v["beta"])
+    if not isinstance(damping, Damping):
+        damping = Damping("stiffness", beta=damping)
+    h = overrides.get("pier_height", 8.0)
+    spans = tuple(overrides.get("spans", v["spans"]))
+    return BridgeSpec(
+        spans=spans,
+        deck=DECK,
+        pier_heights=(h,) * (len(spans) - 1),
+        pier=PIER,
+        bearings=bearings if len(spans) == 3 else tuple(bearings[0] for _ in range(len(spans) - 1)),
+        left_abutment=left,
+        right_abutment=Abutment("roller"),
+        damping=damping,
+        weight_ratio=overrides.get("weight_ratio", 1.0),
+        scale_bearing_loads=overrides.get("scale_bearing_loads", True),
+        elements_per_span=overrides.get("elements_per_span", 1),
+        elements_per_pier=overrides.get("elements_per_pier", 1),
+        mass_model=overrides.get("mass_model", "consistent"),
+        ground_load=overrides.get("ground_load", "free"),
+        gravity=gravity,
+        name=f"paper-{configuration}",
+    )

@@ -1,0 +1,195 @@
+"""Simulation results: time-first histories (row k is t_k = k dt) and the paper's peak table.
+
+Units: SI in every array ([m], [m/s], [m/s^2], [N], [N m], [J]). ``peaks()`` converts to the
+paper's Table II units: kN, kN-m, cm.
+
+Signs: displacements relative to the ground, +x along the deck; friction force ``f`` is the force
+of element j on the deck (+x); a sliding element has ``f = -cap sign(v)``. Pier base shear and
+moment are the elastic end forces of the pier's base element (``K_ra q``: the support reaction).
+``status``: 0 stuck, +1 / -1 sliding with ``f = +cap`` / ``-cap``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .assembly import StructuralModel
+from .energy import EnergyTerms, energy_terms
+from .units import CM, KN
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Histories of one simulation.
+
+    Attributes
+    ----------
+    time : ndarray (n_steps + 1,)
+        [s].
+    ground_acceleration : ndarray (n_steps + 1,)
+        ag on the step grid [m/s^2].
+    displacement, velocity : ndarray (n_steps + 1, n_dof)
+        q [m] and q_dot [m/s] of the model's DOFs (``model.dof_labels``).
+    friction_force : ndarray (n_steps + 1, n_friction)
+        f [N].
+    status : ndarray of int8 (n_steps + 1, n_friction)
+        0 stuck, +1/-1 sliding.
+    sliding_velocity : ndarray (n_steps + 1, n_friction)
+        v [m/s] of each friction element (0 when stuck).
+    capacity_multiplier : ndarray (n_steps + 1, n_friction)
+        The multipliers applied.
+    response : dict of ndarray
+        Output histories by label (``DP1``, ``DB1``, ``VP1``, ``MP1``, ``AR_left``, ...) in SI.
+    energy : EnergyTerms
+        Energy balance terms [J].
+    """
+
+    model: StructuralModel
+    dt: float
+    method: str
+    name: str
+    time: np.ndarray
+    ground_acceleration: np.ndarray
+    displacement: np.ndarray
+    velocity: np.ndarray
+    friction_force: np.ndarray
+    status: np.ndarray
+    sliding_velocity: np.ndarray
+    capacity_multiplier: np.ndarray
+    response: dict
+    energy: EnergyTerms
+    solver_iterations: np.ndarray
+
+    @classmethod
+    def build(cls, stepper, t, ag, Z, F, S, V, cap, name="") -> SimulationResult:
+        """Assemble a result from the stepper's raw histories."""
+        m = stepper.model
+        n = m.n_dof
+        q = Z[:, :n]
+        Y = q @ m.outputs.T
+        response = {lab: Y[:, i] for i, lab in enumerate(m.output_labels)}
+        energy = energy_terms(m, stepper.system, stepper.dt, Z, F, ag)
+        iters = np.concatenate([[0], stepper.iters[: len(t) - 1]])
+        return cls(m, stepper.dt, stepper.method, name, t, ag, q, Z[:, n:], F, S, V, cap,
+                   response, energy, iters)  # fmt: skip
+
+    # --- derived histories --------------------------------------------------------------
+    @property
+    def n_piers(self) -> int:
+        """Number of piers."""
+        return self.model.spec.n_piers
+
+    def _stack(self, prefix: str) -> np.ndarray:
+        return np.column_stack([self.response[f"{prefix}{i + 1}"] for i in range(self.n_piers)])
+
+    @property
+    def stuck(self) -> np.ndarray:
+        """True where a friction element is stuck, ``(n_steps + 1, n_friction)``."""
+        return self.status == 0
+
+    @property
+    def deck_displacement(self) -> np.ndarray:
+        """Deck displacement at each pier's bearing (DB) [m], ``(n_steps + 1, n_piers)``."""
+        return self._stack("DB")
+
+    @property
+    def pier_top_displacement(self) -> np.ndarray:
+        """Pier-top displacement (DP) [m]."""
+        return self._stack("DP")
+
+    @property
+    def bearing_sliding(self) -> np.ndarray:
+        """Bearing sliding displacement DB - DP [m]."""
+        return self.deck_displacement - self.pier_top_displacement
+
+    @property
+    def pier_base_shear(self) -> np.ndarray:
+        """Pier base shear (VP) [N]."""
+        return self._stack("VP")
+
+    @property
+    def pier_base_moment(self) -> np.ndarray:
+        """Pier base moment (MP) [N m]."""
+        return self._stack("MP")
+
+    def velocity_of(self, label: str) -> np.ndarray:
+        """Velocity history [m/s] of a displacement output (e.g. ``"DB1"``, ``"DP2"``)."""
+        return self.velocity @ self.model.output_row(label)
+
+    @property
+    def acceleration(self) -> np.ndarray:
+        """Relative DOF accelerations q'' [m/s^2] from eq. 8."""
+        m = self.model
+        rhs = (self.friction_force @ m.friction_location.T + np.outer(self.ground_acceleration, m.ground_load)
+               - self.velocity @ m.damping.T - self.displacement @ m.stiffness.T)  # fmt: skip
+        return np.linalg.solve(m.mass, rhs.T).T
+
+    @property
+    def deck_acceleration(self) -> np.ndarray:
+        """Absolute deck acceleration at each bearing [m/s^2], ``(n_steps + 1, n_piers)``."""
+        acc = self.acceleration
+        cols = [acc @ self.model.output_row(f"DB{i + 1}") for i in range(self.n_piers)]
+        return np.column_stack(cols) + self.ground_acceleration[:, None]
+
+    @property
+    def abutment_reaction(self) -> np.ndarray:
+        """Elastic reaction of the hinged or flexible abutment(s) (AR) [N]; zeros if none.
+
+        With an abutment device on a rigid abutment this is the elastic force of the deck's end
+        element, the quantity the hinged AR measures; the force through the device itself is
+        ``device_force``.
+        """
+        labels = [lab for lab in self.model.output_labels if lab.startswith(("AR_", "deck_end_force_"))]
+        if not labels:
+            return np.zeros_like(self.time)
+        stack = np.column_stack([self.response[lab] for lab in labels])
+        return stack[np.arange(stack.shape[0]), np.argmax(np.abs(stack), axis=1)]
+
+    @property
+    def device_force(self) -> np.ndarray:
+        """Force of the abutment device on the deck [N]; zeros if there is none."""
+        j = self.model.device_index
+        return np.zeros_like(self.time) if j is None else self.friction_force[:, j]
+
+    @property
+    def friction_capacity(self) -> np.ndarray:
+        """Capacity ``c mu(|v|) W`` of each friction element [N]."""
+        fr = self.model.friction
+        W = np.array([e.normal_load for e in fr])
+        mu_max = np.array([e.mu_max for e in fr])
+        mu_min = np.array([e.mu_min for e in fr])
+        rate = np.array([e.rate for e in fr])
+        mu = mu_max - (mu_max - mu_min) * np.exp(-rate * np.abs(self.sliding_velocity))
+        return self.capacity_multiplier * mu * W
+
+    @property
+    def energy_residual(self) -> float:
+        """max |input - (kinetic + strain + damping + friction)| / max input energy [-]."""
+        return self.energy.residual
+
+    def peaks(self) -> dict[str, float]:
+        """Peak absolute responses in the paper's units (Table II).
+
+        Keys: ``VP1..VPn`` [kN], ``MP1..MPn`` [kN-m], ``DP1..DPn`` [cm], ``DB1..DBn`` [cm],
+        ``S1..Sn`` (bearing sliding DB - DP) [cm], ``AR`` [kN] (0 where there is none), and
+        ``FD`` [kN], the device force, where there is an abutment device.
+        """
+        out: dict[str, float] = {}
+        pk = lambda a: float(np.max(np.abs(a)))  # noqa: E731
+        n = self.n_piers
+        for i in range(n):
+            out[f"VP{i + 1}"] = pk(self.response[f"VP{i + 1}"]) / KN
+        for i in range(n):
+            out[f"MP{i + 1}"] = pk(self.response[f"MP{i + 1}"]) / KN
+        for i in range(n):
+            out[f"DP{i + 1}"] = pk(self.response[f"DP{i + 1}"]) / CM
+        for i in range(n):
+            out[f"DB{i + 1}"] = pk(self.response[f"DB{i + 1}"]) / CM
+        out["AR"] = pk(self.abutment_reaction) / KN
+        for i in range(n):
+            out[f"S{i + 1}"] = pk(self.response[f"DB{i + 1}"] - self.response[f"DP{i + 1}"]) / CM
+        if self.model.device_index is not None:
+            out["FD"] = pk(self.device_force) / KN
+        return out

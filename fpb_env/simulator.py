@@ -1,0 +1,204 @@
+"""The stepping core shared by ``simulate()`` and the Gymnasium environment.
+
+Units: SI. State ``z = [q; q_dot]`` relative to the ground; friction forces ``f`` [N] positive on
+the deck along +x (see ``assembly``). Time ``t_k = k dt``; the ground acceleration is sampled on
+that grid by linear interpolation of the record (eq. 14b), zero after its end.
+
+Initial conditions: at rest, ``f[0] = 0``, all friction elements stuck.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .assembly import StructuralModel, assemble
+from .bridge import BridgeSpec
+from .ground_motion import GroundMotion
+from .modal import modal_analysis
+from .shear_balance import EXACT, PAPER, run_steps
+from .state_space import continuous_system, discretize
+
+METHODS = {"exact": EXACT, "paper": PAPER}
+
+
+def as_model(bridge: BridgeSpec | StructuralModel) -> StructuralModel:
+    """Assemble a spec, or pass an assembled model through."""
+    if isinstance(bridge, StructuralModel):
+        return bridge
+    if isinstance(bridge, BridgeSpec):
+        return assemble(bridge)
+    raise TypeError(f"bridge must be a BridgeSpec or StructuralModel, got {type(bridge).__name__}")
+
+
+def check_time_step(model: StructuralModel, dt: float) -> None:
+    """Warn once if dt exceeds half the period of a mode with at least 5 % effective mass.
+
+    The paper (Figures 7-8) shows that dt/T_i > 0.5 distorts the friction hysteresis.
+    """
+    modes = modal_analysis(model)
+    bad = (modes.effective_mass_ratio >= 0.05) & (dt > 0.5 * modes.periods)
+    if bad.any():
+        T = float(modes.periods[bad].min())
+        warnings.warn(
+            f"dt = {dt} s exceeds half the period ({T:.4g} s) of a mode with "
+            f"{100 * modes.effective_mass_ratio[bad].max():.0f} % effective mass; the hysteresis "
+            "will be distorted (the paper's Figures 7-8)",
+            stacklevel=3,
+        )
+
+
+class Stepper:
+    """Exact constant-step integrator of one bridge (eq. 15 with the shear balance).
+
+    Parameters
+    ----------
+    bridge : BridgeSpec or StructuralModel
+        The bridge.
+    dt : float
+        Time step [s].
+    method : {"exact", "paper"}
+        Shear-balance solver (see ``shear_balance``).
+    max_block : int
+        Largest number of steps one ``advance`` call takes (buffer size).
+    """
+
+    def __init__(self, bridge, dt: float, method: str = "exact", max_block: int = 1) -> None:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        dt = float(dt)
+        if not np.isfinite(dt) or dt <= 0.0:
+            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        self.model = as_model(bridge)
+        self.dt = dt
+        self.method = method
+        m = self.model
+        self.system = continuous_system(m)
+        d = discretize(self.system, dt)
+        self.discrete = d
+        n, q = m.n_dof, m.n_friction
+        Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
+        c = np.ascontiguousarray
+        self._mats = (
+            c(d.A), c(d.B0), c(d.B1), c(d.E0), c(d.E1),
+            c(Cv @ d.A), c(Cv @ d.B0), c(Cv @ d.E0), c(Cv @ d.E1), c(Cv @ d.B1),
+        )  # fmt: skip
+        fr = m.friction
+        self._law = (
+            np.array([e.normal_load for e in fr]),
+            np.array([e.mu_max for e in fr]),
+            np.array([e.mu_min for e in fr]),
+            np.array([e.rate for e in fr]),
+        )
+        self._code = METHODS[method]
+        self._alloc(max(1, int(max_block)))
+        self.reset()
+
+    def _alloc(self, size: int) -> None:
+        n2, q = 2 * self.model.n_dof, self.model.n_friction
+        self.Z = np.zeros((size, n2))
+        self.F = np.zeros((size, q))
+        self.S = np.zeros((size, q), dtype=np.int8)
+        self.V = np.zeros((size, q))
+        self.iters = np.zeros(size, dtype=np.int32)
+
+    def reset(self, ag0: float = 0.0) -> None:
+        """Back to rest at t = 0 with ground acceleration ``ag0`` [m/s^2]."""
+        n2, q = 2 * self.model.n_dof, self.model.n_friction
+        self.z = np.zeros(n2)
+        self.f = np.zeros(q)
+        self.status = np.zeros(q, dtype=np.int8)
+        self.ag_prev = float(ag0)
+        self.step_count = 0
+        self._lu = np.zeros((max(q, 1), max(q, 1)))
+        self._piv = np.zeros(2 * max(q, 1), dtype=np.int64)
+        self._cache_mask = np.zeros(max(q, 1), dtype=np.bool_)
+        self._cache_m = np.array([-1], dtype=np.int64)
+
+    def advance(self, ag: np.ndarray, capacity: np.ndarray) -> int:
+        """Take ``len(ag)`` steps; ``ag[k]`` [m/s^2] is at the end of step k, ``capacity`` the
+        multipliers, shape ``(len(ag), n_friction)``. Rows ``[:len(ag)]`` of ``Z, F, S, V`` hold
+        the results; returns ``len(ag)``."""
+        m = ag.shape[0]
+        if m > self.Z.shape[0]:
+            self._alloc(m)
+        self.ag_prev = run_steps(
+            *self._mats, *self._law, self._code, self.z, self.f, self.ag_prev, self.status,
+            ag, capacity, self.Z, self.F, self.S, self.V, self.iters,
+            self._lu, self._piv, self._cache_mask, self._cache_m,
+        )  # fmt: skip
+        self.step_count += m
+        return m
+
+
+def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
+    """Expand ``capacity`` (None, a scalar, ``(n_friction,)`` or ``(n_steps, n_friction)``)
+    to a C-contiguous ``(n_steps, n_friction)`` array of non-negative multipliers."""
+    if capacity is None:
+        return np.ones((n_steps, n_friction))
+    c = np.asarray(capacity, dtype=float)
+    if c.ndim == 0 or c.shape == (n_friction,):
+        c = np.broadcast_to(c, (n_steps, n_friction))
+    elif c.shape != (n_steps, n_friction):
+        raise ValueError(
+            f"capacity must be a scalar, ({n_friction},) or ({n_steps}, {n_friction}), got shape {c.shape}"
+        )
+    if not np.all(np.isfinite(c)) or np.any(c < 0):
+        raise ValueError("capacity multipliers must be finite and non-negative")
+    return np.ascontiguousarray(c)
+
+
+def simulate(
+    bridge: BridgeSpec | StructuralModel,
+    ground_motion: GroundMotion,
+    dt: float = 0.01,
+    method: str = "exact",
+    capacity=None,
+    duration: float | None = None,
+):
+    """Simulate a bridge under a ground motion at a constant step.
+
+    Parameters
+    ----------
+    bridge : BridgeSpec or StructuralModel
+        The bridge (e.g. ``fpb_env.paper_bridge("isolated")``).
+    ground_motion : GroundMotion
+        Ground acceleration [m/s^2]; interpolated linearly onto ``t_k = k dt``.
+    dt : float
+        Time step [s] (the paper's 0.01 s by default).
+    method : {"exact", "paper"}
+        Shear-balance solver.
+    capacity : float or array_like, optional
+        Capacity multipliers of the friction elements: a constant, one per element
+        ``(n_friction,)``, or per step ``(n_steps, n_friction)`` (row k applies at t_{k+1}).
+    duration : float, optional
+        Simulated time [s]; the record's duration by default (zero acceleration after its end).
+
+    Returns
+    -------
+    SimulationResult
+        Time-first histories and ``peaks()``.
+    """
+    from .results import SimulationResult
+
+    if not isinstance(ground_motion, GroundMotion):
+        raise TypeError(f"ground_motion must be a GroundMotion, got {type(ground_motion).__name__}")
+    stepper = Stepper(bridge, dt, method)
+    check_time_step(stepper.model, stepper.dt)
+    T = ground_motion.duration if duration is None else float(duration)
+    if not np.isfinite(T) or T <= 0:
+        raise ValueError(f"duration must be positive and finite, got {duration!r}")
+    n_steps = int(np.floor(T / stepper.dt + 1e-9))
+    t = np.arange(n_steps + 1) * stepper.dt
+    ag = ground_motion.sample(t)
+    cap = capacity_schedule(capacity, n_steps, stepper.model.n_friction)
+    stepper.reset(ag[0])
+    stepper.advance(np.ascontiguousarray(ag[1:]), cap)
+    n2, q = 2 * stepper.model.n_dof, stepper.model.n_friction
+    Z = np.vstack([np.zeros((1, n2)), stepper.Z[:n_steps]])
+    F = np.vstack([np.zeros((1, q)), stepper.F[:n_steps]])
+    S = np.vstack([np.zeros((1, q), dtype=np.int8), stepper.S[:n_steps]])
+    V = np.vstack([np.zeros((1, q)), stepper.V[:n_steps]])
+    cap_full = np.vstack([cap[:1], cap]) if n_steps else np.ones((1, q))
+    return SimulationResult.build(stepper, t, ag, Z, F, S, V, cap_full, ground_motion.name)
