@@ -63,7 +63,7 @@ class StructuralModel:
         [m], elastic support reactions [N] and moments [N m]).
     """
 
-    spec: BridgeSpec
+    spec: BridgeSpec | None
     mass: np.ndarray
     damping: np.ndarray
     stiffness: np.ndarray
@@ -86,6 +86,38 @@ class StructuralModel:
     def n_friction(self) -> int:
         """Number of friction elements."""
         return len(self.friction)
+
+    @classmethod
+    def from_matrices(
+        cls,
+        mass: np.ndarray,
+        stiffness: np.ndarray,
+        damping: np.ndarray,
+        friction_location: np.ndarray,
+        ground_load: np.ndarray,
+        friction: tuple[FrictionElement, ...],
+        influence: np.ndarray | None = None,
+    ) -> StructuralModel:
+        """A model from given matrices (no bridge spec), e.g. a rigid block on an FPB.
+
+        ``outputs`` then holds ``u{i}`` for every DOF [m].
+        """
+        M = np.atleast_2d(np.asarray(mass, dtype=float))
+        n = M.shape[0]
+        K = np.atleast_2d(np.asarray(stiffness, dtype=float))
+        C = np.atleast_2d(np.asarray(damping, dtype=float))
+        B = np.asarray(friction_location, dtype=float).reshape(n, -1)
+        E = np.asarray(ground_load, dtype=float).reshape(n)
+        for name, X in (("stiffness", K), ("damping", C)):
+            if X.shape != (n, n):
+                raise ValueError(f"{name} must have shape ({n}, {n}), got {X.shape}")
+        if B.shape[1] != len(friction):
+            raise ValueError(f"friction_location has {B.shape[1]} columns for {len(friction)} elements")
+        check_matrices(M, K)
+        r = np.ones(n) if influence is None else np.asarray(influence, dtype=float)
+        labels = tuple(f"u{i + 1}" for i in range(n))
+        return cls(None, M, C, K, B, E, r, labels, tuple(friction), np.eye(n), labels,
+                   (), None)  # fmt: skip
 
     def output_row(self, label: str) -> np.ndarray:
         """The row of ``outputs`` named ``label``."""

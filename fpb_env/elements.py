@@ -11,7 +11,8 @@ import numpy as np
 
 
 def _rotation(theta: float) -> np.ndarray:
-    c, s = np.cos(theta), np.sin(theta)
+    # exact zeros for axis-aligned members, so decoupled DOFs stay exactly decoupled
+    c, s = (0.0 if abs(x) < 1e-12 else x for x in (np.cos(theta), np.sin(theta)))
     T = np.zeros((6, 6))
     for k in (0, 3):
         T[k : k + 3, k : k + 3] = [[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]

@@ -79,7 +79,7 @@ class SimulationResult:
     @property
     def n_piers(self) -> int:
         """Number of piers."""
-        return self.model.spec.n_piers
+        return sum(1 for lab in self.model.output_labels if lab.startswith("DP"))
 
     def _stack(self, prefix: str) -> np.ndarray:
         return np.column_stack([self.response[f"{prefix}{i + 1}"] for i in range(self.n_piers)])

@@ -81,9 +81,8 @@ def _lu_factor(D, mask, lu, piv):
 
 
 @njit(cache=True)
-def _lu_solve(lu, piv, m, q, rhs, out):
-    """Solve with the packed LU; rhs and out indexed 0..m-1."""
-    y = np.empty(m)
+def _lu_solve(lu, piv, m, q, rhs, y):
+    """Solve with the packed LU; rhs and the solution y indexed 0..m-1."""
     for k in range(m):
         y[k] = rhs[piv[q + k]]
     for k in range(m):
@@ -96,12 +95,10 @@ def _lu_solve(lu, piv, m, q, rhs, out):
         for c in range(k + 1, m):
             s -= lu[k, c] * y[c]
         y[k] = s / lu[k, k]
-    for k in range(m):
-        out[k] = y[k]
 
 
 @njit(cache=True)
-def solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m):
+def solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs, sol):
     """Exact stick/slip forces for one step (see module doc). ``status``: 0 stuck, +1/-1 sliding
     with ``f = +cap`` / ``-cap``; it is the warm start and is updated. Returns the pivot count."""
     q = vhat.size
@@ -110,9 +107,6 @@ def solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m):
         if abs(vhat[i]) > scale:
             scale = abs(vhat[i])
     eps_v = 1e-12 * scale
-    mask = np.empty(q, dtype=np.bool_)
-    rhs = np.empty(q)
-    sol = np.empty(q)
     for it in range(MAX_PIVOTS):
         m = 0
         for i in range(q):
@@ -142,10 +136,7 @@ def solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m):
                         s -= D[i, j] * f[j]
                 rhs[a] = s
             # rhs is in the index order piv[0..m-1]; _lu_solve permutes it internally
-            tmp = np.empty(m)
-            for a in range(m):
-                tmp[a] = rhs[a]
-            _lu_solve(lu, piv, m, q, tmp, sol)
+            _lu_solve(lu, piv, m, q, rhs, sol)
             for a in range(m):
                 f[piv[a]] = sol[a]
         for i in range(q):
@@ -292,6 +283,9 @@ def run_steps(A, B0, B1, E0, E1, CvA, CvB0, CvE0, CvE1, D, W, mu_max, mu_min, ra
     f = np.empty(q)
     v = np.zeros(q)
     znew = np.empty(N)
+    mask = np.empty(q, dtype=np.bool_)
+    rhs = np.empty(q)
+    sol = np.empty(q)
     for k in range(w.size):
         wk = w[k]
         c = cap_mult[k]
@@ -306,14 +300,18 @@ def run_steps(A, B0, B1, E0, E1, CvA, CvB0, CvE0, CvE1, D, W, mu_max, mu_min, ra
         if method == EXACT:
             for i in range(q):
                 v[i] = 0.0 if status[i] == 0 else v[i]
+            _capacity(c, W, mu_max, mu_min, rate, v, cap)
             for mi in range(MU_ITERS):
-                _capacity(c, W, mu_max, mu_min, rate, v, cap)
-                n_it += solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m) + 1
+                n_it += solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs, sol) + 1
+                # fixed point on mu(|v|) of the sliding elements (stuck ones sit at mu(0))
                 change = 0.0
                 for i in range(q):
-                    if status[i] != 0:
+                    if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
                         cnew = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * np.exp(-rate[i] * abs(v[i])))
                         change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
+                        cap[i] = cnew
+                    elif status[i] == 0:
+                        cap[i] = c[i] * W[i] * mu_min[i]
                 if change <= MU_TOL:
                     break
         else:

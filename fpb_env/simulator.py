@@ -103,10 +103,16 @@ class Stepper:
         self.V = np.zeros((size, q))
         self.iters = np.zeros(size, dtype=np.int32)
 
-    def reset(self, ag0: float = 0.0) -> None:
-        """Back to rest at t = 0 with ground acceleration ``ag0`` [m/s^2]."""
+    def reset(self, ag0: float = 0.0, z0: np.ndarray | None = None) -> None:
+        """Back to t = 0 with ground acceleration ``ag0`` [m/s^2], at rest or in state ``z0``
+        ``[q; q_dot]`` (friction forces zero, all elements stuck)."""
         n2, q = 2 * self.model.n_dof, self.model.n_friction
         self.z = np.zeros(n2)
+        if z0 is not None:
+            z0 = np.asarray(z0, dtype=float)
+            if z0.shape != (n2,) or not np.all(np.isfinite(z0)):
+                raise ValueError(f"z0 must be a finite array of shape ({n2},), got {z0!r}")
+            self.z[:] = z0
         self.f = np.zeros(q)
         self.status = np.zeros(q, dtype=np.int8)
         self.ag_prev = float(ag0)
@@ -156,6 +162,7 @@ def simulate(
     method: str = "exact",
     capacity=None,
     duration: float | None = None,
+    initial_state: np.ndarray | None = None,
 ):
     """Simulate a bridge under a ground motion at a constant step.
 
@@ -174,6 +181,8 @@ def simulate(
         ``(n_friction,)``, or per step ``(n_steps, n_friction)`` (row k applies at t_{k+1}).
     duration : float, optional
         Simulated time [s]; the record's duration by default (zero acceleration after its end).
+    initial_state : array_like, optional
+        ``[q; q_dot]`` at t = 0 [m, m/s]; at rest by default.
 
     Returns
     -------
@@ -193,10 +202,11 @@ def simulate(
     t = np.arange(n_steps + 1) * stepper.dt
     ag = ground_motion.sample(t)
     cap = capacity_schedule(capacity, n_steps, stepper.model.n_friction)
-    stepper.reset(ag[0])
+    stepper.reset(ag[0], initial_state)
     stepper.advance(np.ascontiguousarray(ag[1:]), cap)
     n2, q = 2 * stepper.model.n_dof, stepper.model.n_friction
-    Z = np.vstack([np.zeros((1, n2)), stepper.Z[:n_steps]])
+    z0 = np.zeros(n2) if initial_state is None else np.asarray(initial_state, dtype=float)
+    Z = np.vstack([z0[None, :], stepper.Z[:n_steps]])
     F = np.vstack([np.zeros((1, q)), stepper.F[:n_steps]])
     S = np.vstack([np.zeros((1, q), dtype=np.int8), stepper.S[:n_steps]])
     V = np.vstack([np.zeros((1, q)), stepper.V[:n_steps]])

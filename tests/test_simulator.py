@@ -1,0 +1,86 @@
+"""simulate(): energy balance, both methods, result shapes, capacity input, Table II entries."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import fpb_env
+from fpb_env import GroundMotion, paper_bridge, simulate
+
+from conftest import paper_record
+
+
+@pytest.mark.parametrize("config", ["conventional", "isolated", "hinged", "device"])
+def test_energy_balance_kobe(kobe, config):
+    res = simulate(paper_bridge(config), kobe, dt=0.005)
+    assert res.energy_residual < 0.005
+    e = res.energy
+    assert e.friction[-1] >= 0 and e.damping[-1] > 0 and np.all(np.diff(e.damping) >= -1e-9)
+
+
+@pytest.mark.parametrize("config", ["isolated", "hinged"])
+def test_exact_and_paper_methods_agree(kobe, config):
+    a = simulate(paper_bridge(config), kobe, dt=0.005, method="exact").peaks()
+    b = simulate(paper_bridge(config), kobe, dt=0.005, method="paper").peaks()
+    for k in a:
+        assert b[k] == pytest.approx(a[k], rel=1e-6, abs=1e-9), k
+
+
+def test_shapes_and_keys():
+    t = np.arange(0, 5, 0.01)
+    gm = GroundMotion(3 * np.sin(4 * t), 0.01, "sine")
+    res = simulate(paper_bridge("hinged"), gm, dt=0.005)
+    n = res.time.size
+    assert n == 1 + int(round(gm.duration / 0.005))
+    assert res.displacement.shape == (n, res.model.n_dof) and res.friction_force.shape == (n, 2)
+    assert res.deck_displacement.shape == (n, 2) and res.pier_base_shear.shape == (n, 2)
+    pk = res.peaks()
+    assert set(pk) == {"VP1", "VP2", "MP1", "MP2", "DP1", "DP2", "DB1", "DB2", "AR", "S1", "S2"}
+    assert pk["AR"] > 0 and simulate(paper_bridge("isolated"), gm).peaks()["AR"] == 0.0
+    np.testing.assert_allclose(res.bearing_sliding, res.deck_displacement - res.pier_top_displacement)
+
+
+def test_capacity_schedule_and_errors():
+    t = np.arange(0, 5, 0.01)
+    gm = GroundMotion(3 * np.sin(4 * t), 0.01)
+    b = paper_bridge("isolated")
+    high = simulate(b, gm, capacity=4.0).peaks()
+    low = simulate(b, gm, capacity=0.5).peaks()
+    assert high["S1"] < low["S1"]
+    per_step = simulate(b, gm, capacity=np.full((499, 2), 4.0)).peaks()
+    assert per_step == high
+    with pytest.raises(ValueError, match="capacity"):
+        simulate(b, gm, capacity=np.ones((3, 2)))
+    with pytest.raises(ValueError, match="non-negative"):
+        simulate(b, gm, capacity=-1.0)
+    with pytest.raises(ValueError, match="method"):
+        simulate(b, gm, method="rk4")
+    with pytest.raises(TypeError, match="GroundMotion"):
+        simulate(b, np.zeros(10))
+
+
+def test_table2_kobe_within_3_percent(table2_paper):
+    # the identified model reproduces the paper's Kobe column (bridge_spec.json: 73/75 within 3 %)
+    gm = paper_record("kobe")
+    for config in ("conventional", "isolated", "hinged"):
+        pk = simulate(paper_bridge(config), gm, dt=0.01).peaks()
+        for key, ref in table2_paper["kobe"][config].items():
+            if ref:
+                assert pk[key] == pytest.approx(ref, rel=0.03), (config, key)
+
+
+def test_hinged_bearings_stick(table2_paper):
+    # bridge_spec.json: with the identified friction the hinged bearings never slip (DB = DP)
+    pk = simulate(paper_bridge("hinged"), paper_record("kobe"), dt=0.01).peaks()
+    assert pk["S1"] < 0.01 and pk["S2"] < 0.01  # [cm]
+
+
+def test_lumped_and_fine_mesh_run(kobe):
+    for kw in ({"mass_model": "lumped"}, {"elements_per_span": 4, "elements_per_pier": 4},
+               {"ground_load": "complete"}):  # fmt: skip
+        res = simulate(paper_bridge("hinged", **kw), kobe, dt=0.005)
+        assert res.energy_residual < 0.005
+        assert np.all(np.isfinite(list(res.peaks().values())))
+    m = fpb_env.assemble(paper_bridge("hinged", abutment_stiffness_ratio=2.0))
+    assert "AR_left" in m.output_labels
