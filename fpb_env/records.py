@@ -278,7 +278,7 @@ def load_single_column(
         "format": "single_column",
         "units": unit_name,
         "original_dt": dt_val,
-        "npts": len(values),
+        "original_npts": len(values),
         "header_lines": raw,
         "header": {k: v for k, (v, _) in header.items()},
     }
@@ -297,7 +297,7 @@ def load_at2(path: str | Path) -> GroundMotion:
     -------
     GroundMotion
         Acceleration [m/s^2]; ``metadata`` has ``file``, ``units`` (``"g"``), ``original_dt``,
-        ``npts``, ``header_lines``, ``format`` and any ``records.json`` descriptive fields.
+        ``original_npts``, ``header_lines``, ``format`` and any ``records.json`` descriptive fields.
 
     Raises
     ------
@@ -342,7 +342,7 @@ def load_at2(path: str | Path) -> GroundMotion:
         "format": fmt,
         "units": unit_name,
         "original_dt": dt,
-        "npts": npts,
+        "original_npts": npts,
         "header_lines": lines[:4],
     }
     return GroundMotion(np.asarray(values) * factor, dt, name, meta)
@@ -419,14 +419,14 @@ def load_two_column(path: str | Path, units: str = "g") -> GroundMotion:
     if np.any(steps <= 0.0):
         k = int(np.flatnonzero(steps <= 0.0)[0]) + 1
         raise ValueError(f"{_where(path, line_of[k])}: time {t[k]!r} does not increase")
-    dt = (t[-1] - t[0]) / (t.size - 1)
-    bad = np.abs(steps - dt) > 1e-6 * dt
+    bad = np.abs(steps - steps[0]) > 1e-6 * steps[0]
     if bad.any():
         k = int(np.flatnonzero(bad)[0]) + 1
         raise ValueError(
-            f"{_where(path, line_of[k])}: non-uniform time column: step {steps[k - 1]!r} s "
-            f"differs from the mean step {dt!r} s"
+            f"{_where(path, line_of[k])}: non-uniform time column: step {float(steps[k - 1])!r} s "
+            f"to t={float(t[k])!r} differs from the first step {float(steps[0])!r} s"
         )
+    dt = float((t[-1] - t[0]) / (t.size - 1))
     if "dt" in header:
         hdt = _parse_dt(header["dt"][0], path, header["dt"][1])
         if not math.isclose(hdt, dt, rel_tol=1e-6):
@@ -439,7 +439,7 @@ def load_two_column(path: str | Path, units: str = "g") -> GroundMotion:
         "units": unit_name,
         "original_dt": float(dt),
         "t0": float(t[0]),
-        "npts": int(t.size),
+        "original_npts": int(t.size),
         "header_lines": raw,
         "columns": columns,
     }
