@@ -48,8 +48,8 @@ def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.
     n = model.n_dof
     q, qd = Z[:, :n], Z[:, n:]
     M, C, K = model.mass, model.damping, model.stiffness
-    kinetic = 0.5 * np.einsum("ti,ij,tj->t", qd, M, qd)
-    strain = 0.5 * np.einsum("ti,ij,tj->t", q, K, q)
+    kinetic = 0.5 * ((qd @ M) * qd).sum(axis=1)
+    strain = 0.5 * ((q @ K) * q).sum(axis=1)
     steps = Z.shape[0] - 1
     e_in = np.zeros(steps)
     e_damp = np.zeros(steps)
@@ -67,8 +67,8 @@ def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.
             vt = zt[:, n:]
             pt = p0 + slope * tau
             e_in += wi * (vt @ E) * pt[:, -1]
-            e_damp += wi * np.einsum("ti,ij,tj->t", vt, C, vt)
-            e_fric -= wi * np.einsum("ti,ti->t", vt @ B, pt[:, :-1])
+            e_damp += wi * ((vt @ C) * vt).sum(axis=1)
+            e_fric -= wi * ((vt @ B) * pt[:, :-1]).sum(axis=1)
         h = 0.5 * dt
         e_in, e_damp, e_fric = h * e_in, h * e_damp, h * e_fric
     cum = lambda a: np.concatenate([[0.0], np.cumsum(a)])  # noqa: E731

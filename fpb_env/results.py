@@ -12,6 +12,7 @@ moment are the elastic end forces of the pier's base element (``K_ra q``: the su
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -42,8 +43,8 @@ class SimulationResult:
         The multipliers applied.
     response : dict of ndarray
         Output histories by label (``DP1``, ``DB1``, ``VP1``, ``MP1``, ``AR_left``, ...) in SI.
-    energy : EnergyTerms
-        Energy balance terms [J].
+    system : ContinuousSystem
+        The continuous state space (for the energy integrals).
     """
 
     model: StructuralModel
@@ -59,7 +60,7 @@ class SimulationResult:
     sliding_velocity: np.ndarray
     capacity_multiplier: np.ndarray
     response: dict
-    energy: EnergyTerms
+    system: object
     solver_iterations: np.ndarray
 
     @classmethod
@@ -70,10 +71,15 @@ class SimulationResult:
         q = Z[:, :n]
         Y = q @ m.outputs.T
         response = {lab: Y[:, i] for i, lab in enumerate(m.output_labels)}
-        energy = energy_terms(m, stepper.system, stepper.dt, Z, F, ag)
         iters = np.concatenate([[0], stepper.iters[: len(t) - 1]])
         return cls(m, stepper.dt, stepper.method, name, t, ag, q, Z[:, n:], F, S, V, cap,
-                   response, energy, iters)  # fmt: skip
+                   response, stepper.system, iters)  # fmt: skip
+
+    @cached_property
+    def energy(self) -> EnergyTerms:
+        """Energy balance terms [J], integrated exactly within each step (computed on first use)."""
+        Z = np.hstack([self.displacement, self.velocity])
+        return energy_terms(self.model, self.system, self.dt, Z, self.friction_force, self.ground_acceleration)
 
     # --- derived histories --------------------------------------------------------------
     @property

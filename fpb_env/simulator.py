@@ -12,13 +12,16 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import scipy.linalg
+from numba import njit
 
 from .assembly import StructuralModel, assemble
 from .bridge import BridgeSpec
 from .ground_motion import GroundMotion
 from .modal import modal_analysis
-from .shear_balance import EXACT, PAPER, run_steps
-from .state_space import continuous_system, discretize
+from .kernel import FULL, MODAL, run_steps
+from .shear_balance import EXACT, PAPER
+from .state_space import ContinuousSystem, continuous_system, discretize
 
 METHODS = {"exact": EXACT, "paper": PAPER}
 
@@ -61,28 +64,60 @@ class Stepper:
     method : {"exact", "paper"}
         Shear-balance solver (see ``shear_balance``).
     max_block : int
-        Largest number of steps one ``advance`` call takes (buffer size).
+        Largest number of steps one ``advance`` call takes without reallocating.
+    linear : {"auto", "modal", "full"}
+        Coordinates of the linear part (see ``kernel``): "modal" needs classical damping and is
+        O(n) per step; "full" keeps the full matrices (the check path). "auto" takes modal
+        where the damping is classical.
+
+    Attributes
+    ----------
+    Z, F, S, V : ndarray
+        After ``advance(ag, ...)``, rows ``[:len(ag)]`` hold the physical state ``[q; q_dot]``,
+        friction forces [N], status (0 stuck, +-1 sliding) and sliding velocities [m/s].
     """
 
-    def __init__(self, bridge, dt: float, method: str = "exact", max_block: int = 1) -> None:
+    def __init__(self, bridge, dt: float, method: str = "exact", max_block: int = 1,
+                 linear: str = "auto") -> None:  # fmt: skip
         if method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+        if linear not in ("auto", "modal", "full"):
+            raise ValueError(f"linear must be 'auto', 'modal' or 'full', got {linear!r}")
         dt = float(dt)
         if not np.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be positive and finite, got {dt!r}")
-        self.model = as_model(bridge)
+        self.model = m = as_model(bridge)
         self.dt = dt
         self.method = method
-        m = self.model
         self.system = continuous_system(m)
-        d = discretize(self.system, dt)
-        self.discrete = d
         n, q = m.n_dof, m.n_friction
-        Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
+        phi = _classical_modes(m)
+        if linear == "modal" and phi is None:
+            raise ValueError("linear='modal' needs classical damping (Phi' C Phi diagonal)")
+        self.linear = "modal" if (linear != "full" and phi is not None) else "full"
+        if self.linear == "modal":
+            # eta'' + diag(Phi'C Phi) eta' + diag(omega^2) eta = Phi'B f + Phi'E ag: exact
+            lam = np.diag(phi.T @ m.stiffness @ phi)
+            dmp = np.diag(phi.T @ m.damping @ phi)
+            A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.diag(lam), -np.diag(dmp)]])
+            Bf = np.vstack([np.zeros((n, q)), phi.T @ m.friction_location])
+            Bg = np.concatenate([np.zeros(n), phi.T @ m.ground_load])
+            d = discretize(ContinuousSystem(A, Bf, Bg), dt)
+            self._to_phys = np.kron(np.eye(2), phi)  # z_phys = T z_modal
+            self._to_modal = np.kron(np.eye(2), phi.T @ m.mass)  # Phi^-1 = Phi' M
+            Cv = np.hstack([np.zeros((q, n)), m.friction_location.T @ phi])
+            i = np.arange(n)
+            diag = [d.A[i, i], d.A[i, n + i], d.A[n + i, i], d.A[n + i, n + i]]
+        else:
+            d = discretize(self.system, dt)
+            self._to_phys = self._to_modal = None
+            Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
+            diag = [np.zeros(n)] * 4
+        self.discrete = d
         c = np.ascontiguousarray
         self._mats = (
-            c(d.A), c(d.B0), c(d.B1), c(d.E0), c(d.E1),
-            c(Cv @ d.A), c(Cv @ d.B0), c(Cv @ d.E0), c(Cv @ d.E1), c(Cv @ d.B1),
+            MODAL if self.linear == "modal" else FULL, c(d.A), *(c(x) for x in diag),
+            c(d.B0), c(d.B1), c(d.E0), c(d.E1), c(Cv), c(Cv @ d.B1),
         )  # fmt: skip
         fr = m.friction
         self._law = (
@@ -97,24 +132,55 @@ class Stepper:
 
     def _alloc(self, size: int) -> None:
         n2, q = 2 * self.model.n_dof, self.model.n_friction
-        self.Z = np.zeros((size, n2))
+        self._Zk = np.zeros((size, n2))
+        self._Zp = self._Zk if self._to_phys is None else np.zeros((size, n2))
+        self._rows = 0  # rows of _Zp that are stale (modal path converts on access)
         self.F = np.zeros((size, q))
         self.S = np.zeros((size, q), dtype=np.int8)
         self.V = np.zeros((size, q))
         self.iters = np.zeros(size, dtype=np.int32)
 
+    @property
+    def Z(self) -> np.ndarray:
+        """States ``[q; q_dot]`` of the last ``advance`` (rows ``[:len(ag)]``) [m, m/s]."""
+        if self._rows:
+            _to_physical(self._Zk, self._to_phys, self._Zp, self._rows)
+            self._rows = 0
+        return self._Zp
+
+    @property
+    def z(self) -> np.ndarray:
+        """Current physical state ``[q; q_dot]`` [m, m/s] (a copy)."""
+        return self._z.copy() if self._to_phys is None else self._to_phys @ self._z
+
+    @property
+    def f(self) -> np.ndarray:
+        """Current friction forces [N] (a copy)."""
+        return self._f.copy()
+
+    @property
+    def status(self) -> np.ndarray:
+        """Current status, 0 stuck or +-1 sliding (a copy)."""
+        return self._status.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        """Current sliding velocities [m/s] (a copy)."""
+        return self._v.copy()
+
     def reset(self, ag0: float = 0.0, z0: np.ndarray | None = None) -> None:
         """Back to t = 0 with ground acceleration ``ag0`` [m/s^2], at rest or in state ``z0``
         ``[q; q_dot]`` (friction forces zero, all elements stuck)."""
         n2, q = 2 * self.model.n_dof, self.model.n_friction
-        self.z = np.zeros(n2)
+        self._z = np.zeros(n2)
         if z0 is not None:
             z0 = np.asarray(z0, dtype=float)
             if z0.shape != (n2,) or not np.all(np.isfinite(z0)):
                 raise ValueError(f"z0 must be a finite array of shape ({n2},), got {z0!r}")
-            self.z[:] = z0
-        self.f = np.zeros(q)
-        self.status = np.zeros(q, dtype=np.int8)
+            self._z[:] = z0 if self._to_modal is None else self._to_modal @ z0
+        self._f = np.zeros(q)
+        self._status = np.zeros(q, dtype=np.int8)
+        self._v = np.zeros(q)
         self.ag_prev = float(ag0)
         self.step_count = 0
         self._lu = np.zeros((max(q, 1), max(q, 1)))
@@ -124,18 +190,39 @@ class Stepper:
 
     def advance(self, ag: np.ndarray, capacity: np.ndarray) -> int:
         """Take ``len(ag)`` steps; ``ag[k]`` [m/s^2] is at the end of step k, ``capacity`` the
-        multipliers, shape ``(len(ag), n_friction)``. Rows ``[:len(ag)]`` of ``Z, F, S, V`` hold
-        the results; returns ``len(ag)``."""
+        multipliers, shape ``(len(ag), n_friction)``, both C-contiguous float64. Rows
+        ``[:len(ag)]`` of ``Z, F, S, V`` hold the results; returns ``len(ag)``."""
         m = ag.shape[0]
-        if m > self.Z.shape[0]:
+        if m > self._Zk.shape[0]:
             self._alloc(m)
         self.ag_prev = run_steps(
-            *self._mats, *self._law, self._code, self.z, self.f, self.ag_prev, self.status,
-            ag, capacity, self.Z, self.F, self.S, self.V, self.iters,
+            *self._mats, *self._law, self._code, self._z, self._f, self.ag_prev, self._status,
+            self._v, ag, capacity, self._Zk, self.F, self.S, self.V, self.iters,
             self._lu, self._piv, self._cache_mask, self._cache_m,
         )  # fmt: skip
+        self._rows = m if self._to_phys is not None else 0
         self.step_count += m
         return m
+
+
+@njit(cache=True)
+def _to_physical(Zk, T, Z, m):  # a loop, not BLAS: no thread start-up on small blocks
+    N = T.shape[0]
+    for k in range(m):
+        for i in range(N):
+            s = 0.0
+            for j in range(N):
+                s += T[i, j] * Zk[k, j]
+            Z[k, i] = s
+
+
+def _classical_modes(model: StructuralModel) -> np.ndarray | None:
+    """Mass-normalised modes if they also diagonalise C (classical damping), else None."""
+    w2, phi = scipy.linalg.eigh(model.stiffness, model.mass)
+    Cm = phi.T @ model.damping @ phi
+    off = Cm - np.diag(np.diag(Cm))
+    scale = max(np.abs(np.diag(Cm)).max(), 1e-300)
+    return phi if np.abs(off).max() <= 1e-9 * scale else None
 
 
 def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
@@ -163,6 +250,7 @@ def simulate(
     capacity=None,
     duration: float | None = None,
     initial_state: np.ndarray | None = None,
+    linear: str = "auto",
 ):
     """Simulate a bridge under a ground motion at a constant step.
 
@@ -183,6 +271,8 @@ def simulate(
         Simulated time [s]; the record's duration by default (zero acceleration after its end).
     initial_state : array_like, optional
         ``[q; q_dot]`` at t = 0 [m, m/s]; at rest by default.
+    linear : {"auto", "modal", "full"}
+        Coordinates of the linear part (see ``Stepper``); the results agree to round-off.
 
     Returns
     -------
@@ -193,7 +283,7 @@ def simulate(
 
     if not isinstance(ground_motion, GroundMotion):
         raise TypeError(f"ground_motion must be a GroundMotion, got {type(ground_motion).__name__}")
-    stepper = Stepper(bridge, dt, method)
+    stepper = Stepper(bridge, dt, method, max_block=1, linear=linear)
     check_time_step(stepper.model, stepper.dt)
     T = ground_motion.duration if duration is None else float(duration)
     if not np.isfinite(T) or T <= 0:

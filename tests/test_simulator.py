@@ -84,3 +84,27 @@ def test_lumped_and_fine_mesh_run(kobe):
         assert np.all(np.isfinite(list(res.peaks().values())))
     m = fpb_env.assemble(paper_bridge("hinged", abutment_stiffness_ratio=2.0))
     assert "AR_left" in m.output_labels
+
+
+@pytest.mark.parametrize("config", ["conventional", "isolated", "hinged", "device"])
+def test_modal_and_full_paths_agree(kobe, config):
+    a = simulate(paper_bridge(config), kobe, dt=0.005, linear="modal")
+    b = simulate(paper_bridge(config), kobe, dt=0.005, linear="full")
+    np.testing.assert_allclose(a.displacement, b.displacement, rtol=1e-7, atol=1e-10)
+    np.testing.assert_array_equal(a.status[a.status != 0].size > 0, b.status[b.status != 0].size > 0)
+    for k, v in a.peaks().items():
+        assert b.peaks()[k] == pytest.approx(v, rel=1e-7, abs=1e-9), k
+
+
+def test_non_classical_damping_uses_full_path():
+    from conftest import sdof_fpb
+
+    base = sdof_fpb(0.05)
+    M = np.diag([1.0, 2.0])
+    K = np.array([[30.0, -10.0], [-10.0, 10.0]])
+    C = np.array([[0.5, 0.0], [0.0, 0.0]])  # a dashpot on one DOF only: not classical
+    model = fpb_env.StructuralModel.from_matrices(M, K, C, [[1.0], [0.0]], [-1.0, -2.0], base.friction)
+    assert fpb_env.Stepper(model, 0.01).linear == "full"
+    with pytest.raises(ValueError, match="classical"):
+        fpb_env.Stepper(model, 0.01, linear="modal")
+    assert fpb_env.Stepper(paper_bridge("isolated"), 0.01).linear == "modal"

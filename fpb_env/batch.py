@@ -1,0 +1,90 @@
+"""N bridges of one model stepped at once: the batched stepping core for vector envs and studies.
+
+Every bridge has its own ground motion, capacity multipliers, state and stick/slip status, and
+gets the same exact shear-balance solution as ``Stepper`` (the same compiled step,
+``kernel.run_steps``), run in parallel over bridges (numba ``prange``). Units and state ordering
+as in ``Stepper``: physical ``z = [q; q_dot]`` [m, m/s], friction forces [N], ag [m/s^2].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kernel import run_batch
+from .simulator import Stepper
+
+
+class BatchStepper:
+    """Exact constant-step integrator of ``n_bridges`` copies of one bridge.
+
+    Parameters
+    ----------
+    bridge : BridgeSpec or StructuralModel
+        The bridge (shared by all copies).
+    dt : float
+        Time step [s].
+    n_bridges : int
+        Number of copies N.
+    method, linear : str
+        As in ``Stepper``.
+    """
+
+    def __init__(self, bridge, dt: float, n_bridges: int, method: str = "exact", linear: str = "auto") -> None:
+        if isinstance(n_bridges, bool) or not isinstance(n_bridges, int | np.integer) or n_bridges < 1:
+            raise ValueError(f"n_bridges must be a positive integer, got {n_bridges!r}")
+        self.single = Stepper(bridge, dt, method, linear=linear)
+        self.model = self.single.model
+        self.dt = self.single.dt
+        self.n_bridges = int(n_bridges)
+        self.reset()
+
+    def reset(self, index: np.ndarray | None = None, ag0: np.ndarray | float = 0.0) -> None:
+        """Bring all bridges (or those in ``index``) back to rest at t = 0."""
+        N, n2, q = self.n_bridges, 2 * self.model.n_dof, self.model.n_friction
+        qq = max(q, 1)
+        if index is None:
+            self._z = np.zeros((N, n2))
+            self._f = np.zeros((N, q))
+            self._w_prev = np.zeros(N)
+            self._status = np.zeros((N, q), dtype=np.int8)
+            self._v = np.zeros((N, q))
+            self._lu = np.zeros((N, qq, qq))
+            self._piv = np.zeros((N, 2 * qq), dtype=np.int64)
+            self._mask = np.zeros((N, qq), dtype=np.bool_)
+            self._cache_m = np.full((N, 1), -1, dtype=np.int64)
+            self.iterations = np.zeros(N, dtype=np.int64)
+            index = slice(None)
+        for a in (self._z, self._f, self._v, self._status, self._mask):
+            a[index] = 0
+        self._w_prev[index] = ag0
+        self._cache_m[index] = -1
+        self.iterations[index] = 0
+
+    def advance(self, ag: np.ndarray, capacity: np.ndarray) -> None:
+        """Take ``ag.shape[1]`` steps on every bridge; ``ag`` (N, m) [m/s^2] at the step ends,
+        ``capacity`` (N, m, n_friction) multipliers (C-contiguous float64)."""
+        s = self.single
+        run_batch(*s._mats, *s._law, s._code, self._z, self._f, self._w_prev, self._status,
+                  self._v, ag, capacity, self.iterations, self._lu, self._piv, self._mask,
+                  self._cache_m)  # fmt: skip
+
+    @property
+    def z(self) -> np.ndarray:
+        """Physical states ``[q; q_dot]`` of all bridges, (N, 2 n_dof) [m, m/s]."""
+        T = self.single._to_phys
+        return self._z.copy() if T is None else self._z @ T.T
+
+    @property
+    def f(self) -> np.ndarray:
+        """Friction forces (N, n_friction) [N] (a copy)."""
+        return self._f.copy()
+
+    @property
+    def status(self) -> np.ndarray:
+        """Status (N, n_friction): 0 stuck, +-1 sliding (a copy)."""
+        return self._status.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        """Sliding velocities (N, n_friction) [m/s] (a copy)."""
+        return self._v.copy()
