@@ -37,9 +37,11 @@ Sign conventions
       (B_S^T M^-1 B_S) f_S = -B_S^T M^-1 r
       q''    = M^-1 (r + B_S f_S)
 
-  (a pseudo-inverse is used if stuck columns of ``B`` are linearly dependent). The constraint is
-  a linear invariant of this ODE, which Runge-Kutta methods conserve to rounding, so a stuck
-  element does not drift.
+  (a pseudo-inverse is used if stuck columns of ``B`` are linearly dependent; the split of the
+  stuck force between such elements is then the minimum-norm one, the motion is unaffected).
+  Since f_S is linear in (ag, q, q', f_L), its matrices are formed once per segment. The
+  constraint is a linear invariant of this ODE, which Runge-Kutta methods conserve to rounding,
+  so a stuck element does not drift.
 * A stuck element breaks away in the direction its multiplier pushes: ``s_j = -sign(f_j)``.
 
 Event logic
@@ -65,7 +67,8 @@ At an event time the new state is resolved for the set ``Z`` of elements with ze
    ``a_Z = A f_Z + b``; each element of ``Z`` must be either stuck (``a_j = 0``, ``|f_j| <= c_j``),
    or sliding forward (``f_j = -c_j``, ``a_j >= 0``), or backward (``f_j = c_j``, ``a_j <= 0``),
    with ``c_j = cap_j(0)``. This is the KKT system of the box-constrained QP
-   ``min 1/2 f^T A f + b^T f, |f_j| <= c_j``; ``A`` is positive definite, so the solution is unique.
+   ``min 1/2 f^T A f + b^T f, |f_j| <= c_j``; ``A`` is positive definite when the columns of
+   ``B_Z`` are independent, and the solution is then unique.
    For ``|Z| <= 6`` all ``3^|Z|`` assignments are tested (relative tolerance ``force_tol``);
    larger sets use scipy's bounded least squares (BVLS) on the same QP. This is the "stick all
    with v = 0, release the over-capacity ones" rule done consistently when several elements change
@@ -86,7 +89,8 @@ unless their multiplier exceeds ``cap_j(0)``); the others slide with ``s_j = sig
 
 ``ag`` is called at scalar times. A piecewise-linear record has kinks in ``q'''`` at its samples;
 the adaptive step handles them, but passing the sample times as ``t_breaks`` makes the solver
-stop and restart there (cheaper and more accurate).
+stop and restart there (about 3x cheaper and more accurate). ``piecewise_linear(t, a)`` builds
+a fast scalar interpolant that carries its sample times, used as ``t_breaks`` automatically.
 
 Output is sampled on ``t_eval`` from each segment's dense output; a sample at an event time
 belongs to the segment starting there (post-event status and forces).
@@ -94,6 +98,7 @@ belongs to the segment starting there (post-event status and forces).
 
 from __future__ import annotations
 
+import bisect
 import itertools
 
 import numpy as np
@@ -101,13 +106,43 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import cho_factor, cho_solve, eigh
 from scipy.optimize import lsq_linear
 
-__all__ = ["simulate_event_driven", "peak_abs", "capacity"]
+__all__ = ["simulate_event_driven", "peak_abs", "capacity", "piecewise_linear"]
 
 
 def peak_abs(x) -> np.ndarray | float:
     """Peak absolute value over time (axis 0) of a history ``x`` (k,) or (k, ...)."""
     x = np.asarray(x, dtype=float)
     return np.max(np.abs(x), axis=0)
+
+
+def piecewise_linear(t_rec, a_rec):
+    """Fast scalar piecewise-linear interpolant of a record (held constant outside it).
+
+    Returns a callable ``ag(t)`` [m/s^2] with attribute ``t_breaks`` (the sample times), which
+    ``simulate_event_driven`` uses as ``t_breaks`` when none is given. Equal to ``np.interp``
+    (to rounding) at a fraction of its per-call cost for scalar ``t``.
+    """
+    tr = np.asarray(t_rec, dtype=float)
+    ar = np.asarray(a_rec, dtype=float)
+    if tr.ndim != 1 or tr.shape != ar.shape or tr.size < 2 or np.any(np.diff(tr) <= 0):
+        raise ValueError("t_rec must be increasing and a_rec of the same length (>= 2)")
+    tl = tr.tolist()
+    al = ar.tolist()
+    slope = (np.diff(ar) / np.diff(tr)).tolist()
+    t_first, t_last, a_first, a_last = tl[0], tl[-1], al[0], al[-1]
+    nseg = len(tl) - 1
+
+    def ag(t):
+        t = float(t)
+        if t <= t_first:
+            return a_first
+        if t >= t_last:
+            return a_last
+        i = min(bisect.bisect_right(tl, t) - 1, nseg - 1)
+        return al[i] + slope[i] * (t - tl[i])
+
+    ag.t_breaks = tr.copy()
+    return ag
 
 
 def capacity(v, W, mu_max, mu_min, a) -> np.ndarray:
@@ -159,55 +194,96 @@ class _Model:
 
 
 class _Segment:
-    """Right-hand side, forces and events for a fixed stuck set and sliding signs."""
+    """Right-hand side, forces and events for a fixed stuck set and sliding signs.
+
+    With the stuck set S the Lagrange multipliers are eliminated once per segment:
+    f_S = -A_S^-1 B_S^T q''_0 with A_S = B_S^T M^-1 B_S and q''_0 the acceleration without f_S,
+    so q'' = P q''_0 with the projector P = I - M^-1 B_S A_S^-1 B_S^T. Both are linear in
+    (ag, y, f_L), and their matrices are precomputed here.
+    """
 
     def __init__(self, model: _Model, stuck: np.ndarray, sgn: np.ndarray):
         self.model = model
         self.stuck = stuck.copy()
         self.sgn = sgn.copy()
         mdl = model
+        n = mdl.n
+        self.n = n
         self.S = np.flatnonzero(stuck)
         self.L = np.flatnonzero(~stuck & mdl.active)
         self.sL = sgn[self.L].astype(float)
-        L = self.L
+        L, S = self.L, self.S
+        self.nL = L.size
         self.BL_T = mdl.B[:, L].T.copy()
-        self.MiB_L = mdl.MiB[:, L].copy()
         self.sWmax_L = self.sL * mdl.W[L] * mdl.mu_max[L]
         self.sdW_L = self.sL * mdl.dmu_W[L]
         self.a_L = mdl.a[L].copy()
-        if self.S.size:
-            BS = mdl.B[:, self.S]
-            self.BS_T = BS.T.copy()
-            self.MiB_S = mdl.MiB[:, self.S].copy()
-            self.A_inv = np.linalg.pinv(self.BS_T @ self.MiB_S)
+        MiB_L = mdl.MiB[:, L]
+        if S.size:
+            BS_T = mdl.B[:, S].T
+            A_inv = np.linalg.pinv(BS_T @ mdl.MiB[:, S])
+            G = A_inv @ BS_T  # f_S = -G q''_0
+            P = np.eye(n) - mdl.MiB[:, S] @ G
+            self.fS_e = -G @ mdl.Mie
+            self.fS_y = G @ mdl.MiKC
+            self.fS_L = -G @ MiB_L
+        else:
+            P = np.eye(n)
+        self.Pe = P @ mdl.Mie
+        self.PKC = P @ mdl.MiKC
+        self.PBL = P @ MiB_L
         self._key = None
-        self._val = None
+        self._fS = None
         self.event_elem = [j for j in range(mdl.m) if mdl.active[j]]
+        self.pos_in_S = {int(j): i for i, j in enumerate(S)}
         self.events = [self._make_event(j) for j in self.event_elem]
 
-    def accel(self, t, y):
-        """Return (q'', f) at (t, y); single-entry cache for the event functions."""
-        key = (t, y.tobytes())
-        if key == self._key:
-            return self._val
-        mdl = self.model
-        qdd = mdl.Mie * mdl.ag(t) - mdl.MiKC @ y
-        f = np.zeros(mdl.m)
-        if self.L.size:
-            vL = self.BL_T @ y[mdl.n:]
-            fL = self.sdW_L * np.exp(-self.a_L * np.abs(vL)) - self.sWmax_L
-            qdd += self.MiB_L @ fL
-            f[self.L] = fL
-        if self.S.size:
-            fS = -self.A_inv @ (self.BS_T @ qdd)
-            qdd += self.MiB_S @ fS
-            f[self.S] = fS
-        self._key, self._val = key, (qdd, f)
-        return qdd, f
+    def _fL(self, yv):
+        vL = self.BL_T @ yv
+        return self.sdW_L * np.exp(-self.a_L * np.abs(vL)) - self.sWmax_L
 
     def rhs(self, t, y):
-        qdd, _ = self.accel(t, y)
-        return np.concatenate([y[self.model.n:], qdd])
+        ag = self.model.ag(t)
+        qdd = self.Pe * ag - self.PKC @ y
+        if self.nL:
+            qdd += self.PBL @ self._fL(y[self.n :])
+        return np.concatenate((y[self.n :], qdd))
+
+    def stuck_forces(self, t, y):
+        """Multipliers f_S at (t, y); single-entry cache (the event functions share it)."""
+        key = (t, y.tobytes())
+        if key != self._key:
+            fS = self.fS_e * self.model.ag(t) + self.fS_y @ y
+            if self.nL:
+                fS += self.fS_L @ self._fL(y[self.n :])
+            self._key, self._fS = key, fS
+        return self._fS
+
+    def accel(self, t, y):
+        """Return (q'', f) at (t, y)."""
+        f = np.zeros(self.model.m)
+        if self.nL:
+            f[self.L] = self._fL(y[self.n :])
+        if self.S.size:
+            f[self.S] = self.stuck_forces(t, y)
+        return self.rhs(t, y)[self.n :], f
+
+    def forces_batch(self, ts, Y):
+        """Friction forces (m, k) at the times ts (k,) and states Y (2n, k)."""
+        mdl = self.model
+        f = np.zeros((mdl.m, ts.size))
+        if self.nL:
+            VL = self.BL_T @ Y[self.n :]
+            fL = self.sdW_L[:, None] * np.exp(-self.a_L[:, None] * np.abs(VL))
+            fL -= self.sWmax_L[:, None]
+            f[self.L] = fL
+        if self.S.size:
+            agv = np.array([mdl.ag(float(t)) for t in ts], dtype=float)
+            fS = self.fS_e[:, None] * agv[None, :] + self.fS_y @ Y
+            if self.nL:
+                fS += self.fS_L @ fL
+            f[self.S] = fS
+        return f
 
     def _make_event(self, j):
         mdl = self.model
@@ -215,8 +291,10 @@ class _Segment:
         if self.stuck[j]:
             limit = mdl.cap0[j] * (1.0 + 2.0 * mdl.force_tol)
 
+            i = self.pos_in_S[j]
+
             def event(t, y):
-                return limit - abs(self.accel(t, y)[1][j])
+                return limit - abs(self.stuck_forces(t, y)[i])
         else:
             col = mdl.B[:, j].copy()
             s = float(self.sgn[j])
@@ -284,12 +362,24 @@ def _resolve(model: _Model, t, y, stuck, sgn, zero, pref):
                 best = (key, assign)
         assign = np.asarray(best[1])
     else:
-        Lc = np.linalg.cholesky(A)
-        rhs = -np.linalg.solve(Lc, b)
-        res = lsq_linear(Lc.T, rhs, bounds=(-c, c), method="bvls", tol=1e-15)
-        f = res.x
-        assign = np.where(np.abs(f) < c * (1.0 - tol), 0, -np.sign(f)).astype(int)
-        # an element at the bound with a nonzero force whose sign is zero cannot happen (c > 0)
+        # box QP min 1/2 f^T A f + b^T f = 1/2 |R f + R^-T b|^2 + const with A = R^T R
+        w, V = np.linalg.eigh(A)
+        w = np.maximum(w, 0.0)
+        R = np.sqrt(w)[:, None] * V.T
+        winv = np.where(w > w.max() * 1e-14, 1.0 / np.where(w > 0, w, 1.0), 0.0)
+        rhs = -np.sqrt(w) * winv * (V.T @ b)
+        f = lsq_linear(R, rhs, bounds=(-c, c), method="bvls", tol=1e-15).x
+        acc = A @ f + b
+        assign = np.zeros(k, dtype=int)
+        for i in range(k):
+            if abs(f[i]) < c[i] * (1.0 - tol):
+                continue  # interior: stuck
+            s_i = -int(np.sign(f[i]))
+            if abs(acc[i]) / diagA[i] <= tol * fs[i]:  # degenerate: use the preference
+                pr = pref[Z[i]]
+                assign[i] = s_i if pr[s_i] < pr[0] else 0
+            else:
+                assign[i] = s_i
     for i, j in enumerate(Z):
         if assign[i] == 0:
             stuck[j] = True
@@ -363,6 +453,7 @@ def simulate_event_driven(
         ``solve_ivp`` method with dense output ("DOP853", "Radau", "RK45", ...).
     t_breaks : array_like, optional
         Times [s] where ``ag`` is not smooth (e.g. record samples); the solver restarts there.
+        Default: ``ag.t_breaks`` if present (see ``piecewise_linear``), else none.
     v_tol : float
         Velocity [m/s] below which a sliding element is treated as at zero velocity at an event.
     force_tol : float
@@ -376,7 +467,8 @@ def simulate_event_driven(
         ``t`` (k,) [s], ``q`` (k, n) [m], ``qd`` (k, n) [m/s], ``f`` (k, m) friction forces [N],
         ``stuck`` (k, m) bool, ``events`` list of ``(time, element, kind)`` with kind ``"stick"``
         (sliding -> stuck), ``"slip"`` (stuck -> sliding, breakaway) or ``"reverse"`` (velocity
-        through zero without sticking), ``n_segments`` and ``nfev``.
+        through zero without sticking), ``event_q`` and ``event_qd`` (len(events), n) the
+        (post-event) state at each listed event, ``n_segments`` and ``nfev``.
     """
     M = np.atleast_2d(np.asarray(M, dtype=float))
     C = np.atleast_2d(np.asarray(C, dtype=float))
@@ -416,6 +508,8 @@ def simulate_event_driven(
     if max_step is None:
         max_step = _default_max_step(M, K)
     breaks = np.array([], dtype=float)
+    if t_breaks is None:
+        t_breaks = getattr(ag, "t_breaks", None)
     if t_breaks is not None:
         breaks = np.unique(np.asarray(t_breaks, dtype=float))
         breaks = breaks[(breaks > 0) & (breaks < t_end)]
@@ -442,6 +536,7 @@ def simulate_event_driven(
     out_f = np.full((k, m), np.nan)
     out_stuck = np.zeros((k, m), dtype=bool)
     events: list[tuple[float, int, str]] = []
+    event_y: list[np.ndarray] = []
     t = 0.0
     n_segments = 0
     nfev = 0
@@ -479,13 +574,10 @@ def simulate_event_driven(
         idx = np.flatnonzero(mask)
         if idx.size:
             Y = sol.sol(t_eval[idx]) if te > t else np.repeat(y[:, None], idx.size, axis=1)
-            for col, i in enumerate(idx):
-                yi = Y[:, col]
-                _, fi = seg.accel(float(t_eval[i]), yi)
-                out_q[i] = yi[:n]
-                out_qd[i] = yi[n:]
-                out_f[i] = fi
-                out_stuck[i] = seg.stuck
+            out_q[idx] = Y[:n].T
+            out_qd[idx] = Y[n:].T
+            out_f[idx] = seg.forces_batch(t_eval[idx], Y).T
+            out_stuck[idx] = seg.stuck
         # consistency check at the segment end
         v_end = B.T @ ye[n:]
         L = seg.L
@@ -521,12 +613,16 @@ def simulate_event_driven(
                 pref.append({s: 0, 0: 1, -s: 2})
         new_stuck, new_sgn, ye = _resolve(model, te, ye, stuck, sgn, zero, pref)
         for j in range(m):
+            kind = None
             if stuck[j] and not new_stuck[j]:
-                events.append((te, j, "slip"))
+                kind = "slip"
             elif not stuck[j] and new_stuck[j]:
-                events.append((te, j, "stick"))
+                kind = "stick"
             elif not stuck[j] and new_sgn[j] != sgn[j] and sgn[j] != 0:
-                events.append((te, j, "reverse"))
+                kind = "reverse"
+            if kind is not None:
+                events.append((te, j, kind))
+                event_y.append(ye.copy())
         if len(events) > max_events:
             raise RuntimeError(f"more than max_events = {max_events} transitions")
         if te <= t:
@@ -558,6 +654,8 @@ def simulate_event_driven(
         "f": out_f,
         "stuck": out_stuck,
         "events": events,
+        "event_q": np.array([y_[:n] for y_ in event_y]).reshape(-1, n),
+        "event_qd": np.array([y_[n:] for y_ in event_y]).reshape(-1, n),
         "n_segments": n_segments,
         "nfev": nfev,
     }
