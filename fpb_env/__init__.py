@@ -24,3 +24,7 @@ __all__ = [
     "MokhaFriction", "SimulationResult", "Stepper", "StructuralModel", "assemble",
     "continuous_system", "discretize", "modal_analysis", "paper_bridge", "simulate",
 ]  # fmt: skip
+
+from .registration import register_envs  # noqa: E402
+
+register_envs()

@@ -1,0 +1,31 @@
+"""Registration of the ``fpb_env`` environments with Gymnasium.
+
+``import fpb_env`` calls :func:`register_envs`, so ``gymnasium.make("fpb_env/FPBBridge-v0")``
+works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+ENTRY_POINT = "fpb_env.envs.bridge_env:FPBBridgeEnv"
+MAX_EPISODE_STEPS = 100_000  # safety cap only: 2000 s at control_dt = 0.02 s
+ENV_KWARGS: dict[str, dict[str, str]] = {
+    "fpb_env/FPBBridge-v0": {"control": "abutment"},
+    "fpb_env/FPBBridgeFriction-v0": {"control": "friction"},
+    "fpb_env/FPBBridgeCombined-v0": {"control": "both"},
+}
+ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
+
+
+def register_envs() -> None:
+    """Register every id of :data:`ENV_IDS` not yet in ``gymnasium.registry`` (idempotent)."""
+    for env_id, kwargs in ENV_KWARGS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point=ENTRY_POINT,
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(kwargs),
+        )
