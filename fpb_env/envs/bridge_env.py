@@ -654,51 +654,63 @@ class FPBBridgeEnv(gym.Env):
         self._outputs = np.ascontiguousarray(m.outputs)
         self._peak = np.zeros(5 * n_piers + 2)
 
-        kind, idx, scale = [], [], []
+        kind, idx, scale, names = [], [], [], []
 
-        def add(k, i, s):
+        def add(k, i, s, name):
             kind.append(k)
             idx.append(i)
             scale.append(1.0 / s)
+            names.append((name, s))
 
-        def lin_row(r, s):
+        def lin_row(r, s, name):
             rows.append(r)
-            add(_K_LIN, len(rows) - 1, s)
+            add(_K_LIN, len(rows) - 1, s, name)
 
         shear_s, _, force_s = self._scales
         sensors = self.observation == "sensors"
         for j in self._bearings:
-            lin_row(disp(B[:, j]), SLIDING_SCALE)
+            b = f"bearing{self._bearings.index(j) + 1}"
+            lin_row(disp(B[:, j]), SLIDING_SCALE, f"{b}_sliding")
             if sensors:
                 R = m.spec.bearings[m.bearing_of_pier.index(j)].radius
                 r = disp(-(m.friction[j].normal_load / R) * B[:, j])
                 r[2 * n + j] = 1.0
-                lin_row(r, shear_s)
+                lin_row(r, shear_s, f"{b}_shear")
             else:
-                add(_K_VEL, j, VELOCITY_SCALE)
-                add(_K_RATIO, j, 1.0)
-                add(_K_STUCK, j, 1.0)
+                add(_K_VEL, j, VELOCITY_SCALE, f"{b}_velocity")
+                add(_K_RATIO, j, 1.0, f"{b}_force_ratio")
+                add(_K_STUCK, j, 1.0, f"{b}_stuck")
         for i in range(n_piers):
             o = out[f"DP{i + 1}"]
-            lin_row(disp(o), PIER_DISP_SCALE)
-            lin_row(acc(o), STANDARD_GRAVITY) if sensors else lin_row(vel(o), PIER_VEL_SCALE)
-            lin_row(disp(out[f"VP{i + 1}"]), shear_s)
+            p = f"pier{i + 1}"
+            lin_row(disp(o), PIER_DISP_SCALE, f"{p}_disp")
+            if sensors:
+                lin_row(acc(o), STANDARD_GRAVITY, f"{p}_acc")
+            else:
+                lin_row(vel(o), PIER_VEL_SCALE, f"{p}_vel")
+            lin_row(disp(out[f"VP{i + 1}"]), shear_s, f"{p}_shear")
         o = out["deck_end_left"]
-        lin_row(disp(o), SLIDING_SCALE)
-        lin_row(acc(o), STANDARD_GRAVITY) if sensors else lin_row(vel(o), VELOCITY_SCALE)
-        if dev >= 0:
-            add(_K_FORCE, dev, force_s)
+        lin_row(disp(o), SLIDING_SCALE, "deck_disp")
+        if sensors:
+            lin_row(acc(o), STANDARD_GRAVITY, "deck_acc")
         else:
-            add(_K_LIN, len(rows), 1.0)
+            lin_row(vel(o), VELOCITY_SCALE, "deck_vel")
+        if dev >= 0:
+            add(_K_FORCE, dev, force_s, "device_force")
+        else:
+            add(_K_LIN, len(rows), 1.0, "device_force")
             rows.append(np.zeros(ncol))
-        add(_K_AG, 0, STANDARD_GRAVITY)
+        add(_K_AG, 0, STANDARD_GRAVITY, "ground_acc")
         self._n_sensor = len(kind)
         for i in range(self.n_act):
-            add(_K_ACT, i, 1.0)
+            add(_K_ACT, i, 1.0, f"prev_action{i}")
         self._lin = np.ascontiguousarray(np.array(rows).reshape(len(rows), ncol))
         self._okind = np.array(kind, dtype=np.int64)
         self._oidx = np.array(idx, dtype=np.int64)
         self._oscale = np.array(scale)
+        #: name of each observation entry, and the physical scale it is divided by (SI)
+        self.observation_labels = tuple(nm for nm, _ in names)
+        self.observation_scales = {nm: sc for nm, sc in names}
 
     # --- Gymnasium API --------------------------------------------------------------------
     @property
