@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._linalg import mul
 from .kernel import run_batch
 from .simulator import Stepper
 
@@ -72,7 +73,7 @@ class BatchStepper:
     def z(self) -> np.ndarray:
         """Physical states ``[q; q_dot]`` of all bridges, (N, 2 n_dof) [m, m/s]."""
         T = self.single._to_phys
-        return self._z.copy() if T is None else self._z @ T.T
+        return self._z.copy() if T is None else mul(self._z, T.T)
 
     @property
     def f(self) -> np.ndarray:

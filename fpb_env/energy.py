@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._linalg import mul
 from .state_space import foh_matrices
 
 GAUSS_POINTS = 6
@@ -48,8 +49,8 @@ def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.
     n = model.n_dof
     q, qd = Z[:, :n], Z[:, n:]
     M, C, K = model.mass, model.damping, model.stiffness
-    kinetic = 0.5 * ((qd @ M) * qd).sum(axis=1)
-    strain = 0.5 * ((q @ K) * q).sum(axis=1)
+    kinetic = 0.5 * (mul(qd, M) * qd).sum(axis=1)
+    strain = 0.5 * (mul(q, K) * q).sum(axis=1)
     steps = Z.shape[0] - 1
     e_in = np.zeros(steps)
     e_damp = np.zeros(steps)
@@ -63,12 +64,12 @@ def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.
         for xi, wi in zip(x, w, strict=True):
             tau = 0.5 * dt * (xi + 1.0)
             Phi, G1, G2 = foh_matrices(system.A, G, tau)
-            zt = Z[:-1] @ Phi.T + p0 @ G1.T + slope @ G2.T
-            vt = zt[:, n:]
+            # only the velocity rows of the state at the node are needed
+            vt = mul(Z[:-1], Phi[n:].T) + mul(p0, G1[n:].T) + mul(slope, G2[n:].T)
             pt = p0 + slope * tau
-            e_in += wi * (vt @ E) * pt[:, -1]
-            e_damp += wi * ((vt @ C) * vt).sum(axis=1)
-            e_fric -= wi * ((vt @ B) * pt[:, :-1]).sum(axis=1)
+            e_in += wi * mul(vt, E[:, None])[:, 0] * pt[:, -1]
+            e_damp += wi * (mul(vt, C) * vt).sum(axis=1)
+            e_fric -= wi * (mul(vt, B) * pt[:, :-1]).sum(axis=1)
         h = 0.5 * dt
         e_in, e_damp, e_fric = h * e_in, h * e_damp, h * e_fric
     cum = lambda a: np.concatenate([[0.0], np.cumsum(a)])  # noqa: E731

@@ -16,6 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ._linalg import mul
 from .assembly import StructuralModel
 from .energy import EnergyTerms, energy_terms
 from .units import CM, KN
@@ -69,7 +70,7 @@ class SimulationResult:
         m = stepper.model
         n = m.n_dof
         q = Z[:, :n]
-        Y = q @ m.outputs.T
+        Y = mul(q, m.outputs.T)
         response = {lab: Y[:, i] for i, lab in enumerate(m.output_labels)}
         iters = np.concatenate([[0], stepper.iters[: len(t) - 1]])
         return cls(m, stepper.dt, stepper.method, name, t, ag, q, Z[:, n:], F, S, V, cap,
@@ -122,22 +123,21 @@ class SimulationResult:
 
     def velocity_of(self, label: str) -> np.ndarray:
         """Velocity history [m/s] of a displacement output (e.g. ``"DB1"``, ``"DP2"``)."""
-        return self.velocity @ self.model.output_row(label)
+        return mul(self.velocity, self.model.output_row(label)[:, None])[:, 0]
 
     @property
     def acceleration(self) -> np.ndarray:
         """Relative DOF accelerations q'' [m/s^2] from eq. 8."""
         m = self.model
-        rhs = (self.friction_force @ m.friction_location.T + np.outer(self.ground_acceleration, m.ground_load)
-               - self.velocity @ m.damping.T - self.displacement @ m.stiffness.T)  # fmt: skip
-        return np.linalg.solve(m.mass, rhs.T).T
+        rhs = (mul(self.friction_force, m.friction_location.T) + np.outer(self.ground_acceleration, m.ground_load)
+               - mul(self.velocity, m.damping.T) - mul(self.displacement, m.stiffness.T))  # fmt: skip
+        return mul(rhs, np.linalg.inv(m.mass).T)
 
     @property
     def deck_acceleration(self) -> np.ndarray:
         """Absolute deck acceleration at each bearing [m/s^2], ``(n_steps + 1, n_piers)``."""
-        acc = self.acceleration
-        cols = [acc @ self.model.output_row(f"DB{i + 1}") for i in range(self.n_piers)]
-        return np.column_stack(cols) + self.ground_acceleration[:, None]
+        rows = np.array([self.model.output_row(f"DB{i + 1}") for i in range(self.n_piers)])
+        return mul(self.acceleration, rows.T) + self.ground_acceleration[:, None]
 
     @property
     def abutment_reaction(self) -> np.ndarray:
