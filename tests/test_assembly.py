@@ -89,3 +89,19 @@ def test_output_maps_match_closed_form():
     # AR = (EA/L1) u(P1) for one element per span (bridge_spec.json, hinged_variant)
     EA_L = DECK.elastic_modulus * DECK.area / 29.7
     assert abs(m.output_row("AR_left") @ q) == pytest.approx(EA_L * 0.01, rel=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["stiffness", "rayleigh", "modal"])
+def test_damping_models_give_their_modal_ratios(kind):
+    d = {"stiffness": fpb_env.Damping("stiffness", beta=0.002),
+         "rayleigh": fpb_env.Damping("rayleigh", alpha=0.3, beta=0.002),
+         "modal": fpb_env.Damping("modal", ratio=0.03)}[kind]  # fmt: skip
+    m = fpb_env.assemble(paper_bridge("isolated", damping=d))
+    modes = modal_analysis(m)
+    zeta = np.diag(modes.shapes.T @ m.damping @ modes.shapes) / (2 * modes.omega)
+    expected = {"stiffness": 0.002 * modes.omega / 2, "rayleigh": 0.3 / (2 * modes.omega) + 0.002 * modes.omega / 2,
+                "modal": np.full_like(modes.omega, 0.03)}[kind]  # fmt: skip
+    np.testing.assert_allclose(zeta, expected, rtol=1e-8)
+    # the identified beta K gives the ratios bridge_spec.json quotes (0.26 % in the 1.80 s mode)
+    iso = modal_analysis(fpb_env.assemble(paper_bridge("isolated")))
+    assert 0.00148 * iso.omega[0] / 2 == pytest.approx(0.0026, abs=1e-4)
