@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ._threads import single_blas
 from .bridge import BridgeSpec
 from .elements import beam_uniform_load, frame_mass, frame_stiffness
 
@@ -184,6 +185,7 @@ def bearing_loads(spec: BridgeSpec) -> np.ndarray:
     return np.array(loads)
 
 
+@single_blas
 def assemble(spec: BridgeSpec) -> StructuralModel:
     """Assemble M, C, K, B, E and the output maps of a bridge (see the module docstring)."""
     dofs = _Dofs()

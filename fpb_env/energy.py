@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._linalg import mul
+from ._threads import single_blas
 from .state_space import foh_matrices
 
 GAUSS_POINTS = 6
@@ -44,6 +45,7 @@ class EnergyTerms:
         return float(np.max(np.abs(bal)) / top) if top > 0 else 0.0
 
 
+@single_blas
 def energy_terms(model, system, dt: float, Z: np.ndarray, F: np.ndarray, ag: np.ndarray) -> EnergyTerms:
     """Energy terms of a response ``Z`` (state), ``F`` (friction forces), ``ag`` on the step grid."""
     n = model.n_dof

@@ -15,6 +15,7 @@ import numpy as np
 import scipy.linalg
 from numba import njit
 
+from ._threads import single_blas
 from .assembly import StructuralModel, assemble
 from .bridge import BridgeSpec
 from .ground_motion import GroundMotion
@@ -77,6 +78,7 @@ class Stepper:
         friction forces [N], status (0 stuck, +-1 sliding) and sliding velocities [m/s].
     """
 
+    @single_blas
     def __init__(self, bridge, dt: float, method: str = "exact", max_block: int = 1,
                  linear: str = "auto") -> None:  # fmt: skip
         if method not in METHODS:
@@ -242,6 +244,7 @@ def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
     return np.ascontiguousarray(c)
 
 
+@single_blas
 def simulate(
     bridge: BridgeSpec | StructuralModel,
     ground_motion: GroundMotion,
