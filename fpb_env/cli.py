@@ -61,6 +61,9 @@ def cmd_compare(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["compare"]:  # its own parser takes every option (argparse REMAINDER cannot)
+        return cmd_compare(argparse.Namespace(rest=argv[1:]))
     p = argparse.ArgumentParser(prog="fpb-env", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     sub = p.add_subparsers(dest="command", required=True)

@@ -1,0 +1,30 @@
+"""Controllers for the ``fpb_env`` environments, their evaluation and the comparison.
+
+* :mod:`agents.base` -- the ``Controller`` interface (SB3 ``predict`` + ``reset``);
+* :mod:`agents.passive` -- constant device levels (isolated, hinged), constant friction, and the
+  conventional bridge as a simulated baseline;
+* :mod:`agents.semi_active` -- classical semi-active laws (Lyapunov bang-bang, clipped-optimal,
+  modulated homogeneous friction, displacement trigger, bang-bang bearing friction);
+* :mod:`agents.evaluation` -- runs through the env on fixed records, grid-search tuning;
+* :mod:`agents.compare` -- the ``fpb-env compare`` command.
+
+torch and stable-baselines3 are imported only by the RL modules.
+"""
+
+from __future__ import annotations
+
+from .base import Controller, action_layout
+from .passive import ConstantFriction, ConstantLevel, friction_high, friction_low, hinged, isolated
+from .semi_active import (
+    ClippedOptimal,
+    DisplacementTrigger,
+    FrictionBangBang,
+    LyapunovBangBang,
+    ModulatedFriction,
+)
+
+__all__ = [
+    "ClippedOptimal", "ConstantFriction", "ConstantLevel", "Controller", "DisplacementTrigger",
+    "FrictionBangBang", "LyapunovBangBang", "ModulatedFriction", "action_layout",
+    "friction_high", "friction_low", "hinged", "isolated",
+]  # fmt: skip
