@@ -1,0 +1,32 @@
+# PPO hyperparameters for fpb_env, keyed by env id, with rl-baselines3-zoo keys.
+# Episodes: 20 s synthetic record + 10 s tail at control_dt 0.02 s = 1500 steps (far-field
+# records 20-100 s + tail: 1500-5500 steps). gamma 0.99 = a 100-step (2 s) horizon, about
+# one isolated period. Training motions: MixedGroundMotions, 40 % of the episodes a far-field
+# training record (longer, so about half the steps), the rest the env's synthetic motions;
+# PGA uniform in the env's pga_range_g (0.1-0.8 g) for both.
+fpb_env/FPBBridge-v0: &ppo_default
+  n_timesteps: !!float 5e5      # the kept models (models/README.md); 1e6 was not better on validation
+  policy: MlpPolicy
+  n_envs: 4
+  normalize: true              # VecNormalize: observations and rewards (gamma below)
+  n_steps: 1024                # 4 x 1024 = 4096 steps per rollout
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_wrapper:
+    - agents.rl.MixedGroundMotions:
+        suite: farfield-train
+        p_suite: 0.4
+
+fpb_env/FPBBridgeFriction-v0:
+  <<: *ppo_default
+
+fpb_env/FPBBridgeCombined-v0:
+  <<: *ppo_default
