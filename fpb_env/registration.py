@@ -2,6 +2,10 @@
 
 ``import fpb_env`` calls :func:`register_envs`, so ``gymnasium.make("fpb_env/FPBBridge-v0")``
 works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
+Every id also has a ``vector_entry_point``, the native
+:class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv`: ``gymnasium.make_vec(id, num_envs=N)`` (and
+``vectorization_mode="vector_entry_point"``) builds it; ``"sync"`` and ``"async"`` still wrap
+N copies of the single env.
 """
 
 from __future__ import annotations
@@ -9,6 +13,7 @@ from __future__ import annotations
 import gymnasium
 
 ENTRY_POINT = "fpb_env.envs.bridge_env:FPBBridgeEnv"
+VECTOR_ENTRY_POINT = "fpb_env.envs.vector_env:FPBBridgeVectorEnv"
 MAX_EPISODE_STEPS = 100_000  # safety cap only: 2000 s at control_dt = 0.02 s
 ENV_KWARGS: dict[str, dict[str, str]] = {
     "fpb_env/FPBBridge-v0": {"control": "abutment"},
@@ -26,6 +31,7 @@ def register_envs() -> None:
         gymnasium.register(
             id=env_id,
             entry_point=ENTRY_POINT,
+            vector_entry_point=VECTOR_ENTRY_POINT,
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=dict(kwargs),
         )

@@ -4,7 +4,9 @@ A thin adapter over :class:`fpb_env.simulator.Stepper`, the one stepping core th
 :func:`fpb_env.simulate` uses too: the env maps an action in ``[-1, 1]`` to capacity multipliers
 of the friction elements, advances the stepper by ``substeps = control_dt / dt`` exact steps,
 keeps the episode histories in preallocated buffers and computes the observation and reward in
-one small numba kernel.
+one small numba kernel (``_kernels``). Argument checks, bridge and ground-motion resolution and
+the observation program live in ``_config``, rendering in ``_render``;
+:class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv` is the native vector version.
 
 Units: SI internally; ``info`` reports kN and cm with a suffix. Signs as in
 :mod:`fpb_env.assembly`: +x along the deck, displacements relative to the ground, friction force
@@ -14,198 +16,49 @@ Units: SI internally; ``info`` reports kN and cm with a suffix. Signs as in
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import logger, spaces
-from numba import njit
 
-from ..assembly import StructuralModel, assemble
+from ..assembly import StructuralModel
 from ..bridge import BridgeSpec
 from ..ground_motion import GroundMotion
-from ..presets import paper_bridge
 from ..results import SimulationResult
 from ..simulator import METHODS, Stepper, check_time_step
-from ..units import CM, KN, STANDARD_GRAVITY
-
-CONTROLS = ("abutment", "friction", "both")
-OBSERVATIONS = ("full", "sensors")
-SLIDING_SCALE = 0.6  # [m] bearing sliding and deck displacement (the displacement capacity)
-VELOCITY_SCALE = 1.0  # [m/s] bearing sliding and deck velocity
-PIER_DISP_SCALE = 0.02  # [m] pier-top displacement
-PIER_VEL_SCALE = 0.2  # [m/s] pier-top velocity
-_K_LIN, _K_VEL, _K_RATIO, _K_STUCK, _K_FORCE, _K_AG, _K_ACT = range(7)
-_FEMA = {"fema-farfield": "farfield", "fema-nearfield": "nearfield"}
-_OPTIONS = frozenset({"ground_motion", "pga_g"})
-
-
-@njit(cache=True)
-def _prepare(action, a_prev, level, ctrl, lo, hi, decay, max_step, cap, out):  # pragma: no cover
-    """Clip ``action``, run the actuators over the substeps and fill ``cap`` (substeps, q).
-
-    Returns False, changing nothing, if an entry of ``action`` is not finite.
-    """
-    n_act = action.size
-    for i in range(n_act):
-        if not np.isfinite(action[i]):
-            return False
-    change = 0.0
-    for i in range(n_act):
-        a = min(1.0, max(-1.0, action[i]))
-        change += abs(a - a_prev[i])
-        a_prev[i] = a
-    out[5] = 0.5 * change / n_act
-    sub, q = cap.shape
-    for j in range(q):
-        c = ctrl[j]
-        if c < 0:
-            for k in range(sub):
-                cap[k, j] = lo[j]
-            continue
-        target = 0.5 * (a_prev[c] + 1.0)
-        s = level[j]
-        for k in range(sub):
-            s_new = target + (s - target) * decay  # exact first-order lag over one substep
-            if s_new - s > max_step:
-                s_new = s + max_step
-            elif s - s_new > max_step:
-                s_new = s - max_step
-            s = s_new
-            cap[k, j] = lo[j] + s * (hi[j] - lo[j])
-        level[j] = s
-    return True
-
-
-@njit(cache=True)
-def _post(Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, outputs, prow, lin, law, ip, fp,
-          okind, oidx, oscale, a_prev, y, obs, out, peak):  # fmt: skip  # pragma: no cover
-    """Copy one control step into the episode buffers; observation, reward terms, peaks.
-
-    Every substep evaluates the rows ``prow`` of ``outputs`` (VP, MP, DP, DB of each pier, then
-    the abutment-force rows) on ``q`` and updates the running episode peaks ``peak`` (|VP|,
-    |MP|, |DP|, |DB|, |DB - DP| per pier, |AR|, |FD|: the quantities of
-    ``SimulationResult.peaks``). ``out``: 0 max pier shear [kN], 1 max DB [cm], 2 max |device
-    force| [kN], 3 max |abutment force| [kN], 4 max |DB - DP| [m] of the step, 5 action change
-    (from ``_prepare``), 6-9 signed reward terms (shear, disp, force, action), 10 their sum.
-    """
-    sub = cap.shape[0]
-    n2 = Zs.shape[1]
-    n = n2 // 2
-    q = Fs.shape[1]
-    n_piers, n_ar, dev = ip[0], ip[1], ip[2]
-    n_pr = prow.size
-    n_lin = lin.shape[0]
-    shear = 0.0
-    disp = 0.0
-    fdev = 0.0
-    fab = 0.0
-    slide = 0.0
-    for k in range(sub):
-        r = off + 1 + k
-        for j in range(n2):
-            X[r, j] = Zs[k, j]
-        for j in range(q):
-            X[r, n2 + j] = Fs[k, j]
-            X[r, n2 + q + j] = Vs[k, j]
-            X[r, n2 + 2 * q + j] = cap[k, j]
-            S[r, j] = Ss[k, j]
-        It[r - 1] = its[k]
-        for i in range(n_pr):
-            row = prow[i]
-            s = 0.0
-            for j in range(n):
-                s += outputs[row, j] * Zs[k, j]
-            y[i] = s
-        for i in range(n_piers):
-            vp = abs(y[i])
-            mp = abs(y[n_piers + i])
-            dp = y[2 * n_piers + i]
-            db = y[3 * n_piers + i]
-            sl = abs(db - dp)
-            shear = max(shear, vp)
-            disp = max(disp, abs(db))
-            slide = max(slide, sl)
-            peak[i] = max(peak[i], vp)
-            peak[n_piers + i] = max(peak[n_piers + i], mp)
-            peak[2 * n_piers + i] = max(peak[2 * n_piers + i], abs(dp))
-            peak[3 * n_piers + i] = max(peak[3 * n_piers + i], abs(db))
-            peak[4 * n_piers + i] = max(peak[4 * n_piers + i], sl)
-        for i in range(n_ar):
-            fa = abs(y[4 * n_piers + i])
-            fab = max(fab, fa)
-            peak[5 * n_piers] = max(peak[5 * n_piers], fa)
-        if dev >= 0:
-            fd = abs(Fs[k, dev])
-            fdev = max(fdev, fd)
-            peak[5 * n_piers + 1] = max(peak[5 * n_piers + 1], fd)
-    if off == 0:
-        for j in range(q):
-            X[0, n2 + 2 * q + j] = cap[0, j]
-    last = sub - 1
-    for i in range(n_lin):
-        s = lin[i, n2 + q] * ag[off + sub]
-        for j in range(n2):
-            s += lin[i, j] * Zs[last, j]
-        for j in range(q):
-            s += lin[i, n2 + j] * Fs[last, j]
-        y[n_pr + i] = s
-    for i in range(obs.size):
-        kind = okind[i]
-        j = oidx[i]
-        if kind == 0:
-            val = y[n_pr + j]
-        elif kind == 1:
-            val = Vs[last, j]
-        elif kind == 2:
-            mu = law[1, j] - (law[1, j] - law[2, j]) * np.exp(-law[3, j] * abs(Vs[last, j]))
-            c = cap[last, j] * law[0, j] * mu
-            val = Fs[last, j] / c if c > 0.0 else 0.0
-        elif kind == 3:
-            val = 1.0 if Ss[last, j] == 0 else 0.0
-        elif kind == 4:
-            val = Fs[last, j]
-        elif kind == 5:
-            val = ag[off + sub]
-        else:
-            val = a_prev[j]
-        obs[i] = val * oscale[i]
-    out[0] = shear / 1000.0
-    out[1] = disp * 100.0
-    out[2] = fdev / 1000.0
-    out[3] = fab / 1000.0
-    out[4] = slide
-    out[6] = -fp[0] * shear / fp[4]
-    out[7] = -fp[1] * disp / fp[5]
-    out[8] = -fp[2] * fdev / fp[6]
-    out[9] = -fp[3] * out[5]
-    out[10] = out[6] + out[7] + out[8] + out[9]
-
-
-def _range(name: str, value: Any, low: float = 0.0) -> tuple[float, float]:
-    try:
-        a, b = (float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not (math.isfinite(a) and math.isfinite(b)) or a < low or b < a:
-        raise ValueError(f"{name} must be finite with {low} <= low <= high, got {value!r}")
-    return a, b
-
-
-def _nonneg(name: str, value: Any, *, positive: bool = False, allow_inf: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    bad = math.isnan(x) or (math.isinf(x) and not allow_inf) or x < 0.0 or (positive and x == 0.0)
-    if bad:
-        need = "positive" if positive else "non-negative"
-        raise ValueError(
-            f"{name} must be {need}{'' if allow_inf else ' and finite'}, got {value!r}"
-        )
-    return x
+from ._config import (  # noqa: F401  (re-exported: the public names of this module)
+    _FEMA,
+    _K_ACT,
+    _K_AG,
+    _K_FORCE,
+    _K_LIN,
+    _K_RATIO,
+    _K_STUCK,
+    _K_VEL,
+    _OPTIONS,
+    CONTROLS,
+    OBSERVATIONS,
+    PIER_DISP_SCALE,
+    PIER_VEL_SCALE,
+    SLIDING_SCALE,
+    VELOCITY_SCALE,
+    _collect_warnings,
+    _nonneg,
+    _range,
+    build_model,
+    build_suite,
+    check_options,
+    control_map,
+    episode_steps,
+    initial_obs,
+    observation_program,
+    peaks_dict,
+    pick_motion,
+)
+from ._kernels import _post, _prepare
+from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
 class FPBBridgeEnv(gym.Env):
@@ -515,202 +368,36 @@ class FPBBridgeEnv(gym.Env):
 
     # --- construction ---------------------------------------------------------------------
     def _build_model(self, bridge: Any) -> StructuralModel:
-        default = "isolated" if self.control == "friction" else "device"
-        if bridge is None:
-            spec = paper_bridge(default, ground_load="complete")
-        elif isinstance(bridge, BridgeSpec):
-            spec = bridge
-        elif isinstance(bridge, str):
-            spec = paper_bridge(bridge, ground_load="complete")
-        elif isinstance(bridge, dict):
-            kw = {"ground_load": "complete", **bridge}
-            spec = paper_bridge(kw.pop("configuration", default), **kw)
-        else:
-            raise TypeError(
-                f"bridge must be a BridgeSpec, a configuration name, a dict or None, got {bridge!r}"
-            )
-        model = assemble(spec)
-        if self.control in ("abutment", "both") and model.device_index is None:
-            raise ValueError(
-                f"control={self.control!r} needs a bridge with an abutment device ('device')"
-            )
-        if self.control in ("friction", "both") and not any(
-            e.kind == "bearing" for e in model.friction
-        ):
-            raise ValueError(
-                f"control={self.control!r} needs a bridge with friction pendulum bearings"
-            )
-        return model
+        return build_model(self.control, bridge)
 
     def _build_suite(self, source: Any):
-        from ..suites import GroundMotionSuite, load_fema_p695, load_folder
-
-        if isinstance(source, str) and source == "synthetic":
-            return None
-        if isinstance(source, str) and source in _FEMA:
-            return load_fema_p695(_FEMA[source])
-        if isinstance(source, GroundMotionSuite):
-            return source
-        if isinstance(source, GroundMotion):
-            return GroundMotionSuite((source,), source.name)
-        if isinstance(source, (str, Path)):
-            path = Path(source)
-            if path.is_dir():
-                return load_folder(path)
-            if path.is_file():
-                from ..records import load_record
-
-                return GroundMotionSuite((load_record(path),), path.stem)
-            raise ValueError(
-                f"ground_motions={source!r} is neither 'synthetic', one of {sorted(_FEMA)}, "
-                "nor an existing path"
-            )
-        if isinstance(source, (list, tuple)):
-            return GroundMotionSuite(tuple(source), "custom")
-        raise TypeError(
-            "ground_motions must be a str, a GroundMotion, a list or a GroundMotionSuite, "
-            f"got {source!r}"
-        )
+        return build_suite(source)
 
     def _setup_control(self) -> None:
-        m = self.model
-        q = m.n_friction
-        bearings = [j for j in m.bearing_of_pier if j is not None]
-        self._bearings = bearings
-        ctrl = np.full(q, -1, dtype=np.int64)
-        lo, hi = np.ones(q), np.ones(q)  # uncontrolled: fixed multiplier lo (= 1)
-        n_act = 0
-        if self.control in ("abutment", "both"):
-            ctrl[m.device_index] = 0
-            lo[m.device_index], hi[m.device_index] = 0.0, 1.0
-            n_act = 1
-        if self.control in ("friction", "both"):
-            for b, j in enumerate(bearings):
-                ctrl[j] = n_act + (b if self.per_bearing else 0)
-                lo[j], hi[j] = self._c_range
-            n_act += len(bearings) if self.per_bearing else 1
-        self.n_act = n_act
-        self._ctrl, self._lo, self._hi = ctrl, lo, hi
-        s0 = np.zeros(q)
-        a0 = np.zeros(n_act)
-        for j in range(q):
-            if ctrl[j] >= 0 and m.friction[j].kind == "bearing":
-                width = hi[j] - lo[j]
-                s0[j] = min(1.0, max(0.0, (1.0 - lo[j]) / width)) if width > 0 else 0.0
-            if ctrl[j] >= 0:
-                a0[ctrl[j]] = 2.0 * s0[j] - 1.0
-        self._level0, self._a0 = s0, a0
-        self._level = s0.copy()
-        self._a_prev = a0.copy()
+        cm = control_map(self.model, self.control, self.per_bearing, self._c_range)
+        self._bearings = cm.bearings
+        self.n_act = cm.n_act
+        self._ctrl, self._lo, self._hi = cm.ctrl, cm.lo, cm.hi
+        self._level0, self._a0 = cm.level0, cm.a0
+        self._level = cm.level0.copy()
+        self._a_prev = cm.a0.copy()
         self._decay = math.exp(-self.sim_dt / self._tau) if self._tau > 0 else 0.0
         self._max_step = math.inf if self._rate is None else self._rate * self.sim_dt
-        self._law = np.array(
-            [[e.normal_load, e.mu_max, e.mu_min, e.rate] for e in m.friction]
-        ).T.copy()
+        self._law = cm.law
 
     def _setup_outputs(self) -> None:
         """The linear map ``lin @ [z; f; ag]`` of every observed quantity and the obs program."""
-        m = self.model
-        n, q = m.n_dof, m.n_friction
-        ncol = 2 * n + q + 1
-        rows: list[np.ndarray] = []
-
-        def disp(o):
-            r = np.zeros(ncol)
-            r[:n] = o
-            return r
-
-        def vel(o):
-            r = np.zeros(ncol)
-            r[n : 2 * n] = o
-            return r
-
-        Minv = np.linalg.inv(m.mass)
-        G = Minv @ np.hstack(
-            [-m.stiffness, -m.damping, m.friction_location, m.ground_load[:, None]]
+        prog = observation_program(self.model, self._bearings, self.observation, self._scales,
+                                   self.n_act)  # fmt: skip
+        self._prow, self._ip, self._outputs = prog.prow, prog.ip, prog.outputs
+        self._peak = np.zeros(prog.n_peak)
+        self._n_sensor = prog.n_sensor
+        self._lin, self._okind, self._oidx, self._oscale = (
+            prog.lin, prog.okind, prog.oidx, prog.oscale
         )
-
-        def acc(o):  # absolute acceleration of the output o @ q
-            r = o @ G
-            r[-1] += o @ m.influence
-            return r
-
-        out = {lab: m.outputs[i] for i, lab in enumerate(m.output_labels)}
-        labels = m.output_labels
-        n_piers = m.spec.n_piers
-        B = m.friction_location
-        ar = [lab for lab in labels if lab.startswith(("AR_", "deck_end_force_"))]
-        self._prow = np.array(
-            [
-                labels.index(f"{key}{i + 1}")
-                for key in ("VP", "MP", "DP", "DB")
-                for i in range(n_piers)
-            ]
-            + [labels.index(lab) for lab in ar],
-            dtype=np.int64,
-        )
-        dev = -1 if m.device_index is None else m.device_index
-        self._ip = np.array([n_piers, len(ar), dev], dtype=np.int64)
-        self._outputs = np.ascontiguousarray(m.outputs)
-        self._peak = np.zeros(5 * n_piers + 2)
-
-        kind, idx, scale, names = [], [], [], []
-
-        def add(k, i, s, name):
-            kind.append(k)
-            idx.append(i)
-            scale.append(1.0 / s)
-            names.append((name, s))
-
-        def lin_row(r, s, name):
-            rows.append(r)
-            add(_K_LIN, len(rows) - 1, s, name)
-
-        shear_s, _, force_s = self._scales
-        sensors = self.observation == "sensors"
-        for j in self._bearings:
-            b = f"bearing{self._bearings.index(j) + 1}"
-            lin_row(disp(B[:, j]), SLIDING_SCALE, f"{b}_sliding")
-            if sensors:
-                R = m.spec.bearings[m.bearing_of_pier.index(j)].radius
-                r = disp(-(m.friction[j].normal_load / R) * B[:, j])
-                r[2 * n + j] = 1.0
-                lin_row(r, shear_s, f"{b}_shear")
-            else:
-                add(_K_VEL, j, VELOCITY_SCALE, f"{b}_velocity")
-                add(_K_RATIO, j, 1.0, f"{b}_force_ratio")
-                add(_K_STUCK, j, 1.0, f"{b}_stuck")
-        for i in range(n_piers):
-            o = out[f"DP{i + 1}"]
-            p = f"pier{i + 1}"
-            lin_row(disp(o), PIER_DISP_SCALE, f"{p}_disp")
-            if sensors:
-                lin_row(acc(o), STANDARD_GRAVITY, f"{p}_acc")
-            else:
-                lin_row(vel(o), PIER_VEL_SCALE, f"{p}_vel")
-            lin_row(disp(out[f"VP{i + 1}"]), shear_s, f"{p}_shear")
-        o = out["deck_end_left"]
-        lin_row(disp(o), SLIDING_SCALE, "deck_disp")
-        if sensors:
-            lin_row(acc(o), STANDARD_GRAVITY, "deck_acc")
-        else:
-            lin_row(vel(o), VELOCITY_SCALE, "deck_vel")
-        if dev >= 0:
-            add(_K_FORCE, dev, force_s, "device_force")
-        else:
-            add(_K_LIN, len(rows), 1.0, "device_force")
-            rows.append(np.zeros(ncol))
-        add(_K_AG, 0, STANDARD_GRAVITY, "ground_acc")
-        self._n_sensor = len(kind)
-        for i in range(self.n_act):
-            add(_K_ACT, i, 1.0, f"prev_action{i}")
-        self._lin = np.ascontiguousarray(np.array(rows).reshape(len(rows), ncol))
-        self._okind = np.array(kind, dtype=np.int64)
-        self._oidx = np.array(idx, dtype=np.int64)
-        self._oscale = np.array(scale)
         #: name of each observation entry, and the physical scale it is divided by (SI)
-        self.observation_labels = tuple(nm for nm, _ in names)
-        self.observation_scales = {nm: sc for nm, sc in names}
+        self.observation_labels = tuple(nm for nm, _ in prog.names)
+        self.observation_scales = {nm: sc for nm, sc in prog.names}
 
     # --- Gymnasium API --------------------------------------------------------------------
     @property
@@ -721,18 +408,11 @@ class FPBBridgeEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode: draw (or take from ``options``) a ground motion and a PGA."""
         super().reset(seed=seed)
-        options = {} if options is None else options
-        if not isinstance(options, dict):
-            raise TypeError(f"options must be a dict or None, got {options!r}")
-        unknown = set(options) - _OPTIONS
-        if unknown:
-            raise ValueError(
-                f"unknown reset option(s) {sorted(unknown)}; known: {sorted(_OPTIONS)}"
-            )
+        options = check_options(options)
         gm, record_seed = self._pick_motion(options)
         self.ground_motion = gm
         sub, dt = self.substeps, self.sim_dt
-        self._n_ctrl = max(1, math.ceil((gm.duration + self._tail) / self.control_dt - 1e-9))
+        self._n_ctrl = episode_steps(gm, self._tail, self.control_dt)
         n_steps = self._n_ctrl * sub
         t = np.arange(n_steps + 1) * dt
         self._ag = np.ascontiguousarray(gm.sample(t))
@@ -754,61 +434,14 @@ class FPBBridgeEnv(gym.Env):
         return obs, dict(self._reset_info)
 
     def _pick_motion(self, options: dict[str, Any]) -> tuple[GroundMotion, int | None]:
-        rng = self.np_random
-        chosen = options.get("ground_motion")
-        if "pga_g" in options:
-            pga = options["pga_g"]
-            if pga is not None:
-                pga = _nonneg("options['pga_g']", pga, positive=True)
-        else:
-            pga = None if self._pga_range is None else float(rng.uniform(*self._pga_range))
-        record_seed = None
-        if chosen is None:
-            if self._suite is None:
-                from ..synthetic import kanai_tajimi
-
-                record_seed = int(rng.integers(0, 2**63 - 1))
-                gm = kanai_tajimi(np.random.default_rng(record_seed), 0.4 if pga is None else pga,
-                                  self._syn_duration, 0.01, site=self._syn_site,
-                                  name=f"synthetic_{self._syn_site}_{record_seed}")  # fmt: skip
-                return gm, record_seed
-            gm = self._suite.sample(rng)
-        elif isinstance(chosen, GroundMotion):
-            gm = chosen
-        elif isinstance(chosen, str):
-            names = () if self._suite is None else self._suite.names
-            if chosen not in names:
-                raise ValueError(
-                    f"unknown record name {chosen!r} in options['ground_motion']; "
-                    + (
-                        f"known: {list(names)}"
-                        if names
-                        else "the synthetic source has no named records (pass a GroundMotion)"
-                    )
-                )
-            gm = self._suite[chosen]
-        else:
-            raise ValueError(
-                f"options['ground_motion'] must be a record name or a GroundMotion, got {chosen!r}"
-            )
-        if pga is not None:
-            gm = gm.scaled_to_pga(pga)
-        return gm, record_seed
+        return pick_motion(self.np_random, options, self._suite, self._pga_range,
+                           self._syn_duration, self._syn_site)  # fmt: skip
 
     def _initial_obs(self) -> np.ndarray:
         """The observation at rest at t = 0 (z = 0, f = 0, all stuck), by the same program."""
-        ag0 = float(self._ag[0])
-        y = self._lin[:, -1] * ag0
-        values = {_K_VEL: 0.0, _K_RATIO: 0.0, _K_STUCK: 1.0, _K_FORCE: 0.0, _K_AG: ag0}
         obs = np.empty(self._n_obs, dtype=np.float32)
-        for i, (kind, j) in enumerate(zip(self._okind.tolist(), self._oidx.tolist(), strict=True)):
-            if kind == _K_LIN:
-                val = y[j]
-            elif kind == _K_ACT:
-                val = self._a_prev[j]
-            else:
-                val = values[kind]
-            obs[i] = val * self._oscale[i]
+        initial_obs(self._lin, self._okind, self._oidx, self._oscale, self._a_prev,
+                    float(self._ag[0]), obs)  # fmt: skip
         if self._noise > 0.0:
             obs[: self._n_sensor] += self._noise * self.np_random.standard_normal(self._n_sensor)
         return obs
@@ -884,18 +517,7 @@ class FPBBridgeEnv(gym.Env):
     def _peaks(self) -> dict[str, float]:
         """The episode peaks from the kernel's running maxima, as ``SimulationResult.peaks()``
         (same keys, order and units; the output maps summed in a loop, not by BLAS)."""
-        n = self.model.spec.n_piers
-        pk = self._peak.tolist()
-        out: dict[str, float] = {}
-        for blk, (key, unit) in enumerate((("VP", KN), ("MP", KN), ("DP", CM), ("DB", CM))):
-            for i in range(n):
-                out[f"{key}{i + 1}"] = pk[blk * n + i] / unit
-        out["AR"] = pk[5 * n] / KN
-        for i in range(n):
-            out[f"S{i + 1}"] = pk[4 * n + i] / CM
-        if self.model.device_index is not None:
-            out["FD"] = pk[5 * n + 1] / KN
-        return out
+        return peaks_dict(self._peak, self.model.spec.n_piers, self.model.device_index is not None)
 
     def episode_result(self) -> SimulationResult:
         """The histories of the episode so far as a :class:`fpb_env.SimulationResult`."""
@@ -920,108 +542,3 @@ class FPBBridgeEnv(gym.Env):
         state = self.__dict__.copy()
         state["_fig"] = None
         return state
-
-
-def _collect_warnings(func, *args) -> list[str]:
-    import warnings
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        func(*args)
-    return [str(w.message) for w in caught]
-
-
-EXAGGERATION = 20.0  # [-] horizontal displacement magnification in the elevation
-
-
-def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
-    """Draw the current state with matplotlib (Agg, imported lazily)."""
-    try:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
-    except ImportError as exc:  # pragma: no cover
-        raise gym.error.DependencyNotInstalled(
-            'render needs matplotlib: pip install "fpb_env[plot]"'
-        ) from exc
-    m = env.model
-    spec = m.spec
-    n, q = m.n_dof, m.n_friction
-    n_piers = spec.n_piers
-    rows = env._k * env.substeps + 1 if env.ground_motion is not None else 1
-    X = env._X[:rows] if env._X.shape[0] else np.zeros((1, 2 * n + 3 * q))
-    # einsum, not BLAS: no thread start-up (and spinning threads) per frame
-    Y = np.einsum("tj,oj->to", X[:, :n], m.outputs)
-    col = {lab: i for i, lab in enumerate(m.output_labels)}
-    t = np.arange(rows) * env.sim_dt
-    if env._fig is None:
-        fig = Figure(figsize=(6.4, 4.8), dpi=100)
-        FigureCanvasAgg(fig)
-        gs = fig.add_gridspec(2, 2, height_ratios=(1.0, 1.2), hspace=0.45, wspace=0.35)
-        ax_el = fig.add_subplot(gs[0, :])
-        ax_hy = fig.add_subplot(gs[1, 0])
-        ax_vp = fig.add_subplot(gs[1, 1])
-        L = spec.length
-        h = max(spec.pier_heights) if n_piers else 0.1 * L
-        ax_el.set_xlim(-0.1 * L, 1.1 * L)
-        ax_el.set_ylim(-0.15 * h, 1.6 * h)
-        ax_el.set_aspect("auto")
-        ax_el.set_title(f"elevation (displacements x{EXAGGERATION:g})", fontsize=9)
-        ax_el.axhline(0.0, color="0.5", lw=1)
-        xs = np.concatenate([[0.0], np.cumsum(spec.spans)])
-        art = {"deck": ax_el.plot(xs, np.full(xs.size, h), "k-", lw=3)[0], "xs": xs, "h": h}
-        art["piers"] = [
-            ax_el.plot([x, x], [0, h], "-", color="tab:blue", lw=4)[0] for x in xs[1:-1]
-        ]
-        art["brg"] = ax_el.plot(xs[1:-1], np.full(n_piers, h), "s", color="tab:orange", ms=6)[0]
-        art["dev"] = ax_el.plot([0.0], [h], "D", color="tab:red", ms=8)[0]
-        ax_el.plot([xs[0], xs[-1]], [h - 0.05 * h] * 2, "^", color="0.3", ms=9)
-        art["text"] = ax_el.text(0.01, 0.95, "", transform=ax_el.transAxes, va="top", fontsize=8)
-        ax_hy.set_title("bearing hysteresis", fontsize=9)
-        ax_hy.set_xlabel("sliding [cm]", fontsize=8)
-        ax_hy.set_ylabel("bearing shear [kN]", fontsize=8)
-        art["hy"] = [ax_hy.plot([], [], lw=0.8)[0] for _ in env._bearings]
-        ax_vp.set_title("pier base shear", fontsize=9)
-        ax_vp.set_xlabel("time [s]", fontsize=8)
-        ax_vp.set_ylabel("VP [kN]", fontsize=8)
-        art["vp"] = [ax_vp.plot([], [], lw=0.8)[0] for _ in range(n_piers)]
-        for ax in (ax_hy, ax_vp):
-            ax.tick_params(labelsize=7)
-        ax_el.tick_params(labelsize=7)
-        art["axes"] = (ax_hy, ax_vp)
-        env._fig = (fig, art)
-    fig, art = env._fig
-    xs, h = art["xs"], art["h"]
-    deck = np.interp(
-        xs, [xs[0], xs[-1]], [Y[-1, col["deck_end_left"]], Y[-1, col["deck_end_right"]]]
-    )
-    for i in range(n_piers):
-        deck[i + 1] = Y[-1, col[f"DB{i + 1}"]]
-    art["deck"].set_data(xs + EXAGGERATION * deck, np.full(xs.size, h))
-    tops = []
-    for i, line in enumerate(art["piers"]):
-        top = xs[i + 1] + EXAGGERATION * Y[-1, col[f"DP{i + 1}"]]
-        tops.append(top)
-        line.set_data([xs[i + 1], top], [0.0, h])
-    art["brg"].set_data(tops, np.full(n_piers, h))
-    if m.device_index is not None:
-        level = X[-1, 2 * n + 2 * q + m.device_index]
-        art["dev"].set_data([xs[0] + EXAGGERATION * deck[0]], [h])
-        art["dev"].set_alpha(0.25 + 0.75 * min(1.0, max(0.0, float(level))))
-    else:
-        art["dev"].set_visible(False)
-    art["text"].set_text(
-        f"t = {t[-1]:.2f} s   {env.ground_motion.name if env.ground_motion else ''}"
-    )
-    B = m.friction_location
-    for b, j in enumerate(env._bearings):
-        u = np.einsum("tj,j->t", X[:, :n], B[:, j])
-        R = spec.bearings[m.bearing_of_pier.index(j)].radius
-        force = X[:, 2 * n + j] - (m.friction[j].normal_load / R) * u
-        art["hy"][b].set_data(u / CM, force / KN)
-    for i, line in enumerate(art["vp"]):
-        line.set_data(t, Y[:, col[f"VP{i + 1}"]] / KN)
-    for ax in art["axes"]:
-        ax.relim()
-        ax.autoscale_view()
-    fig.canvas.draw()
-    return np.array(fig.canvas.buffer_rgba())[..., :3].copy()
