@@ -226,7 +226,7 @@ def _measure_sparse(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out,
     out[10] = out[6] + out[7] + out[8] + out[9]
 
 
-@njit(cache=True, _nrt=False)
+@njit(_nrt=False)  # not cached: a cached get_thread_id fails to link on reload (numba 0.68)
 def _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
     """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended."""
     reward, term, trunc, done, info = res
@@ -281,7 +281,7 @@ def _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  #
     return 0
 
 
-@njit(cache=True, parallel=True)
+@njit(parallel=True)  # not cached, see _bridge_step
 def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
              max_steps):  # fmt: skip  # pragma: no cover
     """One control step of every bridge ``b`` with ``active[b]`` (inactive ones get zero
