@@ -192,7 +192,7 @@ def _paper_step(vhat, D, c, W, mu_max, mu_min, rate, f_prev, f, v, status):
     G0 = np.empty(q)
     G1 = np.empty(q)
     total = 0
-    for outer in range(q + MU_ITERS):
+    for _outer in range(q + MU_ITERS):
         # Steps 1-5: secant (eq. 19) on the unfixed forces from F0 and a perturbed F1.
         for i in range(q):
             if fixed[i]:
@@ -211,7 +211,7 @@ def _paper_step(vhat, D, c, W, mu_max, mu_min, rate, f_prev, f, v, status):
         scale = 1e-3
         for i in range(q):
             scale = max(scale, abs(vhat[i]))
-        for it in range(SECANT_ITERS):
+        for _it in range(SECANT_ITERS):
             total += 1
             done = True
             for i in range(q):

@@ -19,8 +19,8 @@ from ._threads import single_blas
 from .assembly import StructuralModel, assemble
 from .bridge import BridgeSpec
 from .ground_motion import GroundMotion
-from .modal import modal_analysis
 from .kernel import FULL, MODAL, run_steps
+from .modal import modal_analysis
 from .shear_balance import EXACT, PAPER
 from .state_space import ContinuousSystem, continuous_system, discretize
 

@@ -7,11 +7,12 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import paper_record
 
 import fpb_env
 from fpb_env import GroundMotion, paper_bridge, simulate
 from fpb_env.newmark import peaks_from_response, simulate_newmark
+
+from conftest import paper_record
 
 TABLE2 = ("VP1", "VP2", "MP1", "MP2", "DP1", "DP2", "DB1", "DB2", "AR")
 
