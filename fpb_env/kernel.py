@@ -20,30 +20,25 @@ from .shear_balance import EXACT, MU_ITERS, MU_TOL, _capacity, _paper_step, solv
 FULL, MODAL = 0, 1
 
 
-@njit(cache=True)
-def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
-              z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m):
-    """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
-    ``status`` and the sliding velocities ``v``).
+# solve_box and _capacity inlined into the core (the same source)
+_solve_box_i = njit(inline="always")(solve_box.py_func)
+_capacity_i = njit(inline="always")(_capacity.py_func)
 
-    ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the multipliers; the rows of ``Z, F, S,
-    V, iters`` receive the state, forces, status, sliding velocities and solver counts. Returns
-    the last ag (the next call's ``w_prev``).
-    """
+
+@njit(inline="always")
+def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
+           cache_mask, cache_m, work):  # fmt: skip  # pragma: no cover
+    """The stepping core (see the module doc): ``w.size`` steps of one bridge with the model
+    ``mats`` and the work arrays ``work = (f, vhat, cap, zhat, mask, rhs, sol)``; inlined into
+    ``run_steps``, ``run_batch`` and the vector env's kernel, so all share these operations."""
+    linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method = mats
+    f, vhat, cap, zhat, mask, rhs, sol = work
     N = z.size
     q = W.size
     n = N // 2
-    f = np.empty(q)
-    vhat = np.empty(q)
-    cap = np.empty(q)
-    zhat = np.empty(N)
-    mask = np.empty(q, dtype=np.bool_)
-    rhs = np.empty(q)
-    sol = np.empty(q)
     for k in range(w.size):
         wk = w[k]
         c = cap_mult[k]
-        # prediction without f[k]
         if linear == MODAL:
             for i in range(n):
                 zhat[i] = a11[i] * z[i] + a12[i] * z[n + i]
@@ -64,20 +59,20 @@ def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, m
             for j in range(N):
                 s += Cv[i, j] * zhat[j]
             vhat[i] = s
-        # shear balance for f[k]
         n_it = 0
         if method == EXACT:
             for i in range(q):
                 if status[i] == 0:
                     v[i] = 0.0
-            _capacity(c, W, mu_max, mu_min, rate, v, cap)
+            _capacity_i(c, W, mu_max, mu_min, rate, v, cap)
             for _ in range(MU_ITERS):
-                n_it += solve_box(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs, sol) + 1
-                # fixed point on mu(|v|) of the sliding elements (stuck ones sit at mu(0))
+                n_it += _solve_box_i(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs,
+                                  sol) + 1  # fmt: skip
                 change = 0.0
                 for i in range(q):
                     if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
-                        cnew = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * np.exp(-rate[i] * abs(v[i])))
+                        cnew = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i])
+                                              * np.exp(-rate[i] * abs(v[i])))  # fmt: skip
                         change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
                         cap[i] = cnew
                     elif status[i] == 0:
@@ -100,6 +95,24 @@ def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, m
         iters[k] = n_it
         w_prev = wk
     return w_prev
+
+@njit(cache=True)
+def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
+              z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m):
+    """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
+    ``status`` and the sliding velocities ``v``).
+
+    ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the multipliers; the rows of ``Z, F, S,
+    V, iters`` receive the state, forces, status, sliding velocities and solver counts. Returns
+    the last ag (the next call's ``w_prev``).
+    """
+    q = W.size
+    N = z.size
+    work = (np.empty(q), np.empty(q), np.empty(q), np.empty(N), np.empty(q, dtype=np.bool_),
+            np.empty(q), np.empty(q))  # fmt: skip
+    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method)
+    return _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
+                  cache_mask, cache_m, work)
 
 
 @njit(cache=True, parallel=True)

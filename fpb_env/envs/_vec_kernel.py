@@ -30,8 +30,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from ..kernel import MODAL
-from ..shear_balance import EXACT, MU_ITERS, MU_TOL, _capacity, _paper_step, solve_box
+from ..kernel import _steps
 from ._kernels import _prepare
 
 THREAD_STRIDE = 128  # row spacing of the per-thread work arrays: no false sharing
@@ -43,81 +42,8 @@ INFO_KEYS = ("time", "reward_shear", "reward_disp", "reward_force", "reward_acti
 
 
 # the same functions (their Python source), inlined where they are called
-_solve_box_i = njit(inline="always")(solve_box.py_func)
-_capacity_i = njit(inline="always")(_capacity.py_func)
 _prepare_i = njit(inline="always")(_prepare.py_func)
 
-
-@njit(inline="always")
-def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
-           cache_mask, cache_m, work):  # fmt: skip  # pragma: no cover
-    """``kernel.run_steps`` with the model ``mats`` and the work arrays ``work = (f, vhat, cap,
-    zhat, mask, rhs, sol)`` passed in: the same operations in the same order (keep the two
-    identical)."""
-    linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method = mats
-    f, vhat, cap, zhat, mask, rhs, sol = work
-    N = z.size
-    q = W.size
-    n = N // 2
-    for k in range(w.size):
-        wk = w[k]
-        c = cap_mult[k]
-        if linear == MODAL:
-            for i in range(n):
-                zhat[i] = a11[i] * z[i] + a12[i] * z[n + i]
-                zhat[n + i] = a21[i] * z[i] + a22[i] * z[n + i]
-        else:
-            for i in range(N):
-                s = 0.0
-                for j in range(N):
-                    s += A[i, j] * z[j]
-                zhat[i] = s
-        for i in range(N):
-            s = zhat[i] + E0[i] * w_prev + E1[i] * wk
-            for j in range(q):
-                s += B0[i, j] * f_prev[j]
-            zhat[i] = s
-        for i in range(q):
-            s = 0.0
-            for j in range(N):
-                s += Cv[i, j] * zhat[j]
-            vhat[i] = s
-        n_it = 0
-        if method == EXACT:
-            for i in range(q):
-                if status[i] == 0:
-                    v[i] = 0.0
-            _capacity_i(c, W, mu_max, mu_min, rate, v, cap)
-            for _ in range(MU_ITERS):
-                n_it += _solve_box_i(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs,
-                                  sol) + 1  # fmt: skip
-                change = 0.0
-                for i in range(q):
-                    if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
-                        cnew = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i])
-                                              * np.exp(-rate[i] * abs(v[i])))  # fmt: skip
-                        change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
-                        cap[i] = cnew
-                    elif status[i] == 0:
-                        cap[i] = c[i] * W[i] * mu_min[i]
-                if change <= MU_TOL:
-                    break
-        else:
-            n_it = _paper_step(vhat, D, c, W, mu_max, mu_min, rate, f_prev, f, v, status)
-        for i in range(N):
-            s = zhat[i]
-            for j in range(q):
-                s += B1[i, j] * f[j]
-            z[i] = s
-            Z[k, i] = s
-        for i in range(q):
-            f_prev[i] = f[i]
-            F[k, i] = f[i]
-            S[k, i] = status[i]
-            V[k, i] = v[i]
-        iters[k] = n_it
-        w_prev = wk
-    return w_prev
 
 @njit(inline="always")
 def _measure_sparse(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out,
