@@ -59,7 +59,7 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     s = acc["summary"][0]
     assert s["ours_error_at_0.005"] < 0.01 and s["ours_error_at_0.01"] < 0.02
     # 3. OpenSees (when installed): the same mass matrix and periods, peaks within 2 %
-    os_ = data["opensees"]
+    os_ = data.get("opensees", {"skipped": "--skip opensees"})
     if "skipped" not in os_:
         for config in ("isolated", "hinged"):
             assert os_["checks"][config]["mass_max_rel_diff"] < 1e-12
