@@ -40,7 +40,7 @@ MU_ITERS = 50
 SECANT_ITERS = 100
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=True)  # allocates: keep NRT even when called from an _nrt=False caller
 def _lu_factor(D, mask, lu, piv):
     """LU (partial pivoting) of D restricted to ``mask``, packed in lu[:m, :m]; returns m."""
     q = D.shape[0]
@@ -179,7 +179,7 @@ def _capacity(c, W, mu_max, mu_min, rate, v, out):
         out[i] = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * np.exp(-rate[i] * abs(v[i])))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=True)  # allocates, as _lu_factor
 def _paper_step(vhat, D, c, W, mu_max, mu_min, rate, f_prev, f, v, status):
     """Steps 1-7 of the paper for one step; returns the number of secant iterations."""
     q = vhat.size
