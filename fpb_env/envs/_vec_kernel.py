@@ -17,16 +17,19 @@ inlined into it (``inline="always"``: ``_steps``, ``_measure_sparse`` and, from 
 Python source, ``_kernels._prepare``, ``shear_balance.solve_box`` and ``_capacity``), their
 arguments grouped in tuples (CPython passes a call of more than 30 arguments as ``*args``,
 which numba cannot inline). ``_one`` itself is not inlined into ``vec_step``: numba 0.68 drops
-a statement when it does. The work arrays of a step are per thread (first index
-``numba.get_thread_id()``, rows ``THREAD_STRIDE`` apart so that no two threads write to one
-cache line), so they stay in cache. About 2x faster than plain calls.
+a statement when it does. The bridges are split into one chunk per row of the work arrays
+(``prange`` over the chunks), so each thread has its own work arrays, which stay in cache; the
+rows are ``THREAD_STRIDE`` apart, so no two threads write to one cache line. About 2x faster
+than plain calls. (Not ``numba.get_thread_id()`` for the row: cached, it fails to link when
+reloaded, numba 0.68.) Both functions are cached. The solver's allocating functions
+(``shear_balance._lu_factor``, ``_paper_step``) set ``_nrt=True`` themselves: a callee
+inherits ``_nrt=False`` from its caller otherwise.
 
 Units: SI (forces N, displacements m, ag m/s^2); see ``_kernels._post`` for ``out``.
 """
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import njit, prange
 
@@ -152,8 +155,8 @@ def _measure_sparse(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out,
     out[10] = out[6] + out[7] + out[8] + out[9]
 
 
-@njit(_nrt=False)  # not cached: a cached get_thread_id fails to link on reload (numba 0.68)
-def _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
+@njit(cache=True, _nrt=False)
+def _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
     """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended."""
     reward, term, trunc, done, info = res
     if not active[b]:
@@ -167,7 +170,6 @@ def _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  #
     (a_prev, level, z, f, w_prev, status, v, ag, k, n_ctrl, lu, piv, cmask, cm, obs, peak, nbuf,
      nptr) = st  # fmt: skip
     w_cap, w_Zk, w_Zp, w_F, w_S, w_V, w_its, w_y, w_out, w_q, w_n, w_b = work
-    t = numba.get_thread_id() * THREAD_STRIDE  # the work arrays are per thread
     ob = w_out[t]
     cb = w_cap[t]
     _prepare_i(actions[b], a_prev[b], level[b], ctrl, lo, hi, decay, max_step, cb, ob)
@@ -207,7 +209,7 @@ def _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  #
     return 0
 
 
-@njit(parallel=True)  # not cached, see _bridge_step
+@njit(cache=True, parallel=True)
 def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
              max_steps):  # fmt: skip  # pragma: no cover
     """One control step of every bridge ``b`` with ``active[b]`` (inactive ones get zero
@@ -222,7 +224,8 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
     ahead (row ``nbuf[b, nptr[b]]``, times ``prm[3]``, is added to the first ``nbuf.shape[2]``
     entries, the sensors); results ``res = (reward, term, trunc, done, info)`` (``done[b]`` set
     when the episode ends, column ``b`` of ``info`` the rows ``INFO_KEYS``); per-thread work
-    arrays ``work = (cap, Zk, Zp, Fs, Ss, Vs, its, y, out, wq, wn, wb)``; ``prm =
+    arrays ``work = (cap, Zk, Zp, Fs, Ss, Vs, its, y, out, wq, wn, wb)`` (row ``t`` for the
+    chunk ``t / THREAD_STRIDE``; ``_one`` gets ``t``); ``prm =
     (displacement capacity [m], termination penalty, control_dt [s], noise std)``;
     ``max_steps`` the TimeLimit cap.
 
@@ -235,12 +238,15 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
             if not np.isfinite(actions[b, i]):
                 return -1
     ended = 0
-    if parallel:
-        for b in prange(nb):
-            ended += _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+    if parallel:  # one chunk of bridges per row of the work arrays
+        n_chunks = work[0].shape[0] // THREAD_STRIDE
+        for c in prange(n_chunks):
+            for b in range(c * nb // n_chunks, (c + 1) * nb // n_chunks):
+                ended += _one(b, c * THREAD_STRIDE, active, actions, ctl, mats, prog, st, res,
+                              work, prm, max_steps)  # fmt: skip
     else:  # no thread hand-off for a few bridges
         for b in range(nb):
-            ended += _one(b, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+            ended += _one(b, 0, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
     return ended
 
 

@@ -12,7 +12,7 @@ Units and signs as in :mod:`fpb_env.envs.bridge_env`; observations float32, rewa
 
 Threads: ``numba.get_num_threads()`` workers step the bridges when ``parallel`` (N >=
 ``PARALLEL_MIN_ENVS``). Resets run their BLAS calls (the synthetic records' filter design) on
-one thread (``threadpoolctl``, if installed): otherwise OpenBLAS's worker threads spin-wait
+one thread (``threadpoolctl``, as ``fpb_env._threads``): otherwise OpenBLAS's worker threads spin-wait
 after every reset and take a core from the stepping threads. Importing this module sets
 ``OMP_WAIT_POLICY=PASSIVE`` unless it is set already: numba's OpenMP workers then sleep
 between the per-step parallel regions instead of spinning. On a shared machine a spinning
@@ -23,7 +23,6 @@ takes effect only before numba's first parallel launch in the process.
 
 from __future__ import annotations
 
-import contextlib
 import os
 from typing import Any
 
@@ -34,17 +33,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._threads import _ctl as _blas_controller
 from ..ground_motion import GroundMotion
 from ._config import _nonneg, check_options, episode_steps, initial_obs, peaks_dict, pick_motion
 from ._vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, sparse_program, vec_step
 from .bridge_env import FPBBridgeEnv
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
-
-try:  # optional: keeps OpenBLAS's threads from spinning after the BLAS calls of a reset
-    from threadpoolctl import ThreadpoolController
-except ImportError:  # pragma: no cover
-    ThreadpoolController = None
 
 _MASK_KEYS = tuple("_" + key for key in INFO_KEYS)
 NOISE_BLOCK = 64  # control steps of observation noise drawn at once per sub-env
@@ -183,8 +178,9 @@ class FPBBridgeVectorEnv(VectorEnv):
         self._k, self._n_ctrl = z(N, dtype=np.int64), np.ones(N, dtype=np.int64)
         self._lu, self._piv = z((N, qq, qq)), z((N, 2 * qq), dtype=np.int64)
         self._cmask, self._cm = z((N, qq), dtype=np.bool_), np.full((N, 1), -1, dtype=np.int64)
-        # work arrays of one control step, one set per numba thread: thread t uses row
-        # t * THREAD_STRIDE, so no two threads write to one cache line (false sharing)
+        # work arrays of one control step, one set per chunk of bridges (as many chunks as
+        # numba threads): chunk c uses row c * THREAD_STRIDE, so no two threads write to one
+        # cache line (false sharing)
         nt = numba.config.NUMBA_NUM_THREADS * THREAD_STRIDE
         self._cap = z((nt, sub, q))
         self._Zk, self._Zp = z((nt, sub, n2)), z((nt, sub, n2))
@@ -214,7 +210,6 @@ class FPBBridgeVectorEnv(VectorEnv):
         self._nbuf, self._nptr = z((N, nb, ns)), np.full(N, nb, dtype=np.int64)
         self._nstate: list[dict | None] = [None] * N
         self._pack_state()
-        self._blas = None if ThreadpoolController is None else ThreadpoolController()
 
     def _pack_state(self) -> None:
         """The per-bridge state arrays of ``vec_step``, in its order (again after ``_ag``
@@ -245,11 +240,8 @@ class FPBBridgeVectorEnv(VectorEnv):
             self._nptr[i] = 0
 
     def _one_blas_thread(self):
-        """A context in which BLAS runs on the calling thread only (a no-op without
-        threadpoolctl)."""
-        if self._blas is None:
-            return contextlib.nullcontext()
-        return self._blas.limit(limits=1, user_api="blas")
+        """A context in which BLAS runs on the calling thread only (``_threads``)."""
+        return _blas_controller().limit(limits=1, user_api="blas")
 
     # --- per-sub-env machinery (shared with the SB3 adapter) ------------------------------
     def _check_options(self, options: dict[str, Any]) -> dict[str, Any]:
