@@ -13,8 +13,8 @@ import warnings
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 
+from ._linalg import _mul
 from ._threads import single_blas
 from .assembly import StructuralModel, assemble
 from .bridge import BridgeSpec
@@ -146,7 +146,8 @@ class Stepper:
     def Z(self) -> np.ndarray:
         """States ``[q; q_dot]`` of the last ``advance`` (rows ``[:len(ag)]``) [m, m/s]."""
         if self._rows:
-            _to_physical(self._Zk, self._to_phys, self._Zp, self._rows)
+            m = self._rows  # a compiled loop, not BLAS (no thread start-up on small blocks)
+            _mul(self._Zk[:m], self._to_phys.T, self._Zp[:m])
             self._rows = 0
         return self._Zp
 
@@ -205,17 +206,6 @@ class Stepper:
         self._rows = m if self._to_phys is not None else 0
         self.step_count += m
         return m
-
-
-@njit(cache=True)
-def _to_physical(Zk, T, Z, m):  # a loop, not BLAS: no thread start-up on small blocks
-    N = T.shape[0]
-    for k in range(m):
-        for i in range(N):
-            s = 0.0
-            for j in range(N):
-                s += T[i, j] * Zk[k, j]
-            Z[k, i] = s
 
 
 def _classical_modes(model: StructuralModel) -> np.ndarray | None:
