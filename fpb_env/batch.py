@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+import numba
+
 from ._linalg import mul
-from .kernel import run_batch
+from .kernel import CHUNK_STRIDE, run_batch, work_arrays
 from .simulator import Stepper
 
 
@@ -37,7 +39,18 @@ class BatchStepper:
         self.model = self.single.model
         self.dt = self.single.dt
         self.n_bridges = int(n_bridges)
+        # one set of work rows per chunk of bridges (at most one chunk per numba thread)
+        self._rows = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE
+        self._work = work_arrays(self.model.n_friction, 2 * self.model.n_dof, self._rows)
+        self._hist = self._history(4)
         self.reset()
+
+    def _history(self, m: int) -> tuple:
+        """History rows of one ``advance`` call of ``m`` steps, one per chunk (overwritten)."""
+        r, n2, q = self._rows, 2 * self.model.n_dof, self.model.n_friction
+        e = np.zeros
+        return (e((r, m, n2)), e((r, m, q)), e((r, m, q), dtype=np.int8), e((r, m, q)),
+                e((r, m), dtype=np.int32))  # fmt: skip
 
     def reset(self, index: np.ndarray | None = None, ag0: np.ndarray | float = 0.0) -> None:
         """Bring all bridges (or those in ``index``) back to rest at t = 0."""
@@ -65,9 +78,13 @@ class BatchStepper:
         """Take ``ag.shape[1]`` steps on every bridge; ``ag`` (N, m) [m/s^2] at the step ends,
         ``capacity`` (N, m, n_friction) multipliers (C-contiguous float64)."""
         s = self.single
+        m = ag.shape[1]
+        if m > self._hist[0].shape[1]:
+            self._hist = self._history(m)
+        n_chunks = max(1, min(self.n_bridges, numba.get_num_threads()))
         run_batch(*s._mats, *s._law, s._code, self._z, self._f, self._w_prev, self._status,
                   self._v, ag, capacity, self.iterations, self._lu, self._piv, self._mask,
-                  self._cache_m)  # fmt: skip
+                  self._cache_m, n_chunks, self._hist, self._work)  # fmt: skip
 
     @property
     def z(self) -> np.ndarray:

@@ -8,6 +8,14 @@ proportional, Rayleigh or modal damping) the modal form is exact and ``A = exp(A
 
 One step: ``z_hat = A z + B0 f[k-1] + E0 ag[k-1] + E1 ag[k]``; ``v_hat = Cv z_hat``; the shear
 balance gives ``f[k]`` from ``v = v_hat + D f``; ``z[k] = z_hat + B1 f[k]``.
+
+Storage (``Stepper._mats``): ``B0`` and ``B1`` are passed transposed, ``(q, 2n)``, so their
+products are contiguous sweeps; ``Cv`` only by its velocity columns, ``(q, n)`` (``v = B' q_dot``
+never reads a displacement).
+
+With the velocity-dependent law the capacities of the sliding elements solve
+``cap = c W mu(|v(cap)|)``; each update is a Newton step on it with the element's own slope
+(``d|v_i|/d cap_i = -D_ii``), which needs about half the solves of plain substitution.
 """
 
 from __future__ import annotations
@@ -50,29 +58,37 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
                     s += A[i, j] * z[j]
                 zhat[i] = s
         for i in range(N):
-            s = zhat[i] + E0[i] * w_prev + E1[i] * wk
-            for j in range(q):
-                s += B0[i, j] * f_prev[j]
-            zhat[i] = s
-        for i in range(q):
+            zhat[i] += E0[i] * w_prev + E1[i] * wk
+        for j in range(q):  # B0 and B1 are stored transposed: contiguous inner loops
+            fj = f_prev[j]
+            for i in range(N):
+                zhat[i] += B0[j, i] * fj
+        for i in range(q):  # Cv holds only the velocity columns (v = B' q_dot)
             s = 0.0
-            for j in range(N):
-                s += Cv[i, j] * zhat[j]
+            for j in range(n):
+                s += Cv[i, j] * zhat[n + j]
             vhat[i] = s
         n_it = 0
         if method == EXACT:
             for i in range(q):
                 if status[i] == 0:
                     v[i] = 0.0
-            _capacity_i(c, W, mu_max, mu_min, rate, v, cap)
+                    cap[i] = c[i] * W[i] * mu_min[i]  # mu(0): no exp for a stuck element
+                else:
+                    cap[i] = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * np.exp(-rate[i] * abs(v[i])))
             for _ in range(MU_ITERS):
                 n_it += _solve_box_i(vhat, D, cap, status, f, v, lu, piv, cache_mask, cache_m, mask, rhs,
                                   sol) + 1  # fmt: skip
                 change = 0.0
                 for i in range(q):
                     if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
-                        cnew = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i])
-                                              * np.exp(-rate[i] * abs(v[i])))  # fmt: skip
+                        # cap = g(|v(cap)|) with g = c W mu: a Newton step on cap - g, with
+                        # d|v_i|/dcap_i = -D_ii (sliding opposes v), i.e. g' = -rho below; the
+                        # plain substitution cap <- g converges only by the factor rho (~0.1).
+                        e = np.exp(-rate[i] * abs(v[i]))
+                        g = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * e)
+                        rho = c[i] * W[i] * (mu_max[i] - mu_min[i]) * rate[i] * e * D[i, i]
+                        cnew = (g + rho * cap[i]) / (1.0 + rho)
                         change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
                         cap[i] = cnew
                     elif status[i] == 0:
@@ -82,11 +98,13 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
         else:
             n_it = _paper_step(vhat, D, c, W, mu_max, mu_min, rate, f_prev, f, v, status)
         for i in range(N):
-            s = zhat[i]
-            for j in range(q):
-                s += B1[i, j] * f[j]
-            z[i] = s
-            Z[k, i] = s
+            z[i] = zhat[i]
+        for j in range(q):
+            fj = f[j]
+            for i in range(N):
+                z[i] += B1[j, i] * fj
+        for i in range(N):
+            Z[k, i] = z[i]
         for i in range(q):
             f_prev[i] = f[i]
             F[k, i] = f[i]
@@ -96,46 +114,70 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
         w_prev = wk
     return w_prev
 
-@njit(cache=True)
+#: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
+CHUNK_STRIDE = 16
+
+
+def work_arrays(q: int, n2: int, rows: int = 1) -> tuple:
+    """The work arrays ``(f, vhat, cap, zhat, mask, rhs, sol)`` of ``_steps`` for ``rows`` users
+    (leading axis; ``run_batch``'s chunk ``c`` takes row ``c * CHUNK_STRIDE``)."""
+    e = np.zeros  # exactly q wide: the solver takes q from them
+    return (e((rows, q)), e((rows, q)), e((rows, q)), e((rows, n2)), e((rows, q), dtype=np.bool_),
+            e((rows, q)), e((rows, q)))  # fmt: skip
+
+
+# Both entry points run the core without reference counting (``_nrt=False``; the arrays are the
+# caller's and nothing is allocated): with it, every array access through the inlined core's
+# tuples cost atomic count updates, 2.5-3x the step itself (single bridge, isolated, Kobe).
+@njit(cache=True, _nrt=False)
 def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
-              z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m):
+              z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m,
+              work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
     ``status`` and the sliding velocities ``v``).
 
     ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the multipliers; the rows of ``Z, F, S,
-    V, iters`` receive the state, forces, status, sliding velocities and solver counts. Returns
-    the last ag (the next call's ``w_prev``).
+    V, iters`` receive the state, forces, status, sliding velocities and solver counts; ``work``
+    is row 0 of ``work_arrays``. Returns the last ag (the next call's ``w_prev``).
     """
-    q = W.size
-    N = z.size
-    work = (np.empty(q), np.empty(q), np.empty(q), np.empty(N), np.empty(q, dtype=np.bool_),
-            np.empty(q), np.empty(q))  # fmt: skip
     mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method)
+    wk = (work[0][0], work[1][0], work[2][0], work[3][0], work[4][0], work[5][0], work[6][0])
     return _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
-                  cache_mask, cache_m, work)
+                  cache_mask, cache_m, wk)
+
+
+@njit(cache=True, _nrt=False)
+def _batch_chunk(lo, hi, mats, z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask,
+                 cache_m, Z, F, S, V, its, work):  # fmt: skip  # pragma: no cover
+    """Bridges ``lo ... hi - 1`` of ``run_batch`` with one chunk's work rows."""
+    for b in range(lo, hi):
+        w_prev[b] = _steps(mats, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], Z,
+                           F, S, V, its, lu[b], piv[b], cache_mask[b], cache_m[b], work)  # fmt: skip
+        total = 0
+        for k in range(w.shape[1]):
+            total += its[k]
+        iters[b] += total
 
 
 @njit(cache=True, parallel=True)
 def run_batch(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
-              z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask, cache_m):
+              z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask, cache_m, n_chunks,
+              hist, work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
 
     Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]``, ``status[b]``, ``v[b]`` (updated in
     place), ag ``w[b, k]``, multipliers ``cap_mult[b, k]``; ``iters[b]`` sums the solver counts.
-    Only the final state is kept (the caller reads its outputs from ``z``, ``f_prev``).
+    The bridges are split into ``n_chunks`` contiguous chunks (one per thread), chunk ``c``
+    using row ``c * CHUNK_STRIDE`` of the history rows ``hist = (Z, F, S, V, its)`` (each
+    ``(rows, >= w.shape[1], ...)``) and of ``work`` (``work_arrays``). Only the final state is
+    kept (the caller reads its outputs from ``z``, ``f_prev``).
     """
     nb = z.shape[0]
-    q = W.size
-    N = z.shape[1]
-    m = w.shape[1]
-    for b in prange(nb):
-        Z = np.empty((m, N))
-        F = np.empty((m, q))
-        S = np.empty((m, q), dtype=np.int8)
-        V = np.empty((m, q))
-        it = np.empty(m, dtype=np.int32)
-        w_prev[b] = run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max,
-                              mu_min, rate, method, z[b], f_prev[b], w_prev[b], status[b], v[b],
-                              w[b], cap_mult[b], Z, F, S, V, it, lu[b], piv[b], cache_mask[b],
-                              cache_m[b])
-        iters[b] += it.sum()
+    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method)
+    Z, F, S, V, its = hist
+    for c in prange(n_chunks):
+        t = c * CHUNK_STRIDE
+        wk = (work[0][t], work[1][t], work[2][t], work[3][t], work[4][t], work[5][t], work[6][t])
+        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, mats, z, f_prev, w_prev, status, v,
+                     w, cap_mult, iters, lu, piv, cache_mask, cache_m, Z[t], F[t], S[t], V[t], its[t],
+                     wk)  # fmt: skip

@@ -40,9 +40,11 @@ MU_ITERS = 50
 SECANT_ITERS = 100
 
 
-@njit(cache=True, _nrt=True)  # allocates: keep NRT even when called from an _nrt=False caller
+@njit(cache=True)
 def _lu_factor(D, mask, lu, piv):
-    """LU (partial pivoting) of D restricted to ``mask``, packed in lu[:m, :m]; returns m."""
+    """LU (partial pivoting) of D restricted to ``mask``, packed in lu[:m, :m]; returns m.
+    ``piv[:m]`` receives the indices of the masked rows, ``piv[q:q + m]`` the row permutation
+    (allocation-free: the vector env's kernel runs without reference counting)."""
     q = D.shape[0]
     m = 0
     for i in range(q):
@@ -52,7 +54,8 @@ def _lu_factor(D, mask, lu, piv):
     for a in range(m):
         for b in range(m):
             lu[a, b] = D[piv[a], piv[b]]
-    perm = np.arange(m)
+    for k in range(m):
+        piv[q + k] = k
     for k in range(m):
         p = k
         big = abs(lu[k, k])
@@ -65,22 +68,19 @@ def _lu_factor(D, mask, lu, piv):
                 t = lu[k, c]
                 lu[k, c] = lu[p, c]
                 lu[p, c] = t
-            t2 = perm[k]
-            perm[k] = perm[p]
-            perm[p] = t2
+            t2 = piv[q + k]
+            piv[q + k] = piv[q + p]
+            piv[q + p] = t2
         if lu[k, k] == 0.0:
             lu[k, k] = 1e-300
         for r in range(k + 1, m):
             lu[r, k] /= lu[k, k]
             for c in range(k + 1, m):
                 lu[r, c] -= lu[r, k] * lu[k, c]
-    # store the row permutation after the index list
-    for k in range(m):
-        piv[q + k] = perm[k]
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lu_solve(lu, piv, m, q, rhs, y):
     """Solve with the packed LU; rhs and the solution y indexed 0..m-1."""
     for k in range(m):

@@ -19,7 +19,7 @@ from ._threads import single_blas
 from .assembly import StructuralModel, assemble
 from .bridge import BridgeSpec
 from .ground_motion import GroundMotion
-from .kernel import FULL, MODAL, run_steps
+from .kernel import FULL, MODAL, run_steps, work_arrays
 from .modal import modal_analysis
 from .shear_balance import EXACT, PAPER
 from .state_space import ContinuousSystem, continuous_system, discretize
@@ -119,8 +119,8 @@ class Stepper:
         c = np.ascontiguousarray
         self._mats = (
             MODAL if self.linear == "modal" else FULL, c(d.A), *(c(x) for x in diag),
-            c(d.B0), c(d.B1), c(d.E0), c(d.E1), c(Cv), c(Cv @ d.B1),
-        )  # fmt: skip
+            c(d.B0.T), c(d.B1.T), c(d.E0), c(d.E1), c(Cv[:, n:]), c(Cv @ d.B1),
+        )  # fmt: skip  # B0, B1 transposed and the velocity columns of Cv: the kernel's layout
         fr = m.friction
         self._law = (
             np.array([e.normal_load for e in fr]),
@@ -129,6 +129,7 @@ class Stepper:
             np.array([e.rate for e in fr]),
         )
         self._code = METHODS[method]
+        self._work = work_arrays(q, 2 * n)
         self._alloc(max(1, int(max_block)))
         self.reset()
 
@@ -201,7 +202,7 @@ class Stepper:
         self.ag_prev = run_steps(
             *self._mats, *self._law, self._code, self._z, self._f, self.ag_prev, self._status,
             self._v, ag, capacity, self._Zk, self.F, self.S, self.V, self.iters,
-            self._lu, self._piv, self._cache_mask, self._cache_m,
+            self._lu, self._piv, self._cache_mask, self._cache_m, self._work,
         )  # fmt: skip
         self._rows = m if self._to_phys is not None else 0
         self.step_count += m

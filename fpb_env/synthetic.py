@@ -30,6 +30,7 @@ Near-fault pulse: Mavroeidis & Papageorgiou (2003), BSSA 93(3):1099-1131, veloci
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -129,10 +130,32 @@ def _end_velocity_displacement(a: np.ndarray, dt: float) -> tuple[float, float]:
     return float(v[-1]), d_end
 
 
-def _baseline_correct(a: np.ndarray, env: np.ndarray, t: np.ndarray, dt: float) -> np.ndarray:
-    """Subtract ``c1 e(t) + c2 e(t) t/T`` so that the end velocity and displacement are zero."""
+@functools.lru_cache(maxsize=32)
+def _envelope_basis(n: int, dt: float, t1: float, t2: float, c: float) -> tuple:
+    """The envelope ``e``, the baseline basis ``(e, e t/T)`` and its end (velocity,
+    displacement) matrix; cached (read-only arrays): an env draws a record at every reset."""
+    t = np.arange(n) * dt
+    env = jennings_envelope(t, t1, t2, c)
     basis = (env, env * t / t[-1])
     m = np.array([_end_velocity_displacement(b, dt) for b in basis]).T
+    for x in (env, basis[1], m):
+        x.flags.writeable = False
+    return env, basis, m
+
+
+@functools.lru_cache(maxsize=32)
+def _ground_filter(wg: float, zg: float, wf: float, zf: float, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH discretisation (numerator, denominator) of the Clough-Penzien filter; cached."""
+    num = np.polymul([2.0 * zg * wg, wg * wg], [1.0, 0.0, 0.0])
+    den = np.polymul([1.0, 2.0 * zg * wg, wg * wg], [1.0, 2.0 * zf * wf, wf * wf])
+    bd, ad, _ = signal.cont2discrete((num, den), dt, method="zoh")
+    bd, ad = np.ravel(bd), np.asarray(ad)
+    bd.flags.writeable = ad.flags.writeable = False
+    return bd, ad
+
+
+def _baseline_correct(a: np.ndarray, basis: tuple, m: np.ndarray, dt: float) -> np.ndarray:
+    """Subtract ``c1 e(t) + c2 e(t) t/T`` so that the end velocity and displacement are zero."""
     rhs = np.array(_end_velocity_displacement(a, dt))
     c = np.linalg.solve(m, rhs)
     return a - c[0] * basis[0] - c[1] * basis[1]
@@ -206,18 +229,15 @@ def kanai_tajimi(
         if t2 < t1:
             raise ValueError(f"envelope needs t1 <= t2, got t1={t1!r}, t2={t2!r}")
 
-    num = np.polymul([2.0 * zg * wg, wg * wg], [1.0, 0.0, 0.0])
-    den = np.polymul([1.0, 2.0 * zg * wg, wg * wg], [1.0, 2.0 * zf * wf, wf * wf])
-    bd, ad, _ = signal.cont2discrete((num, den), dt_, method="zoh")
+    bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
     # warm-up so the filter output is stationary when the record starts
     n_warm = int(math.ceil(5.0 / min(zg * wg, zf * wf) / dt_))
     w = rng.standard_normal(n_warm + n)
-    y = signal.lfilter(np.ravel(bd), ad, w)[n_warm:]
-    t = np.arange(n) * dt_
-    env = jennings_envelope(t, t1, t2, c)
+    y = signal.lfilter(bd, ad, w)[n_warm:]
+    env, basis, m = _envelope_basis(n, dt_, t1, t2, c)
     a = env * y
     if baseline_correction:
-        a = _baseline_correct(a, env, t, dt_)
+        a = _baseline_correct(a, basis, m, dt_)
     a *= target / np.max(np.abs(a))
     meta = {
         "generator": "clough_penzien",

@@ -1,20 +1,23 @@
-"""Compiled (numba) kernels of the single env: action mapping, observation, reward, peaks.
+"""Compiled (numba) kernels of the envs: action mapping, observation, reward, peaks.
 
 ``_prepare`` maps an action to the capacity multipliers of the substeps (clip, actuator lag,
-rate limit); ``_post`` copies a control step into the episode buffers (``_record``) and computes
-the observation, the reward terms and the running peaks (``_measure``); both are inlined into
-``_post`` (one compiled function, as before the split). ``FPBBridgeEnv`` calls
-them around ``Stepper.advance``; the vector env's ``_vec_kernel.vec_step`` inlines
-``_prepare`` and does what ``_measure`` does by fewer operations.
+rate limit); ``_measure`` computes the observation, the reward terms and the running peaks of a
+control step from the stepper's own (modal) states, by the program of ``measure_program``;
+``_post`` also copies the step into the episode buffers (``_record``). ``FPBBridgeEnv`` calls
+``_prepare`` and ``_post`` around ``Stepper.advance``; the vector env's ``_vec_kernel.vec_step``
+inlines ``_prepare`` and ``_measure``, so both envs compute the same values by the same
+operations.
 
 Units: SI (forces N, displacements m, ag m/s^2); ``out`` reports kN and cm as documented in
-``_post``. State ``z = [q; q_dot]`` physical.
+``_post``. Recorded states ``z = [q; q_dot]`` physical.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from .._linalg import _mul
 
 
 @njit(cache=True)
@@ -77,20 +80,27 @@ def _record(Zs, Fs, Vs, Ss, its, cap, off, X, S, It):  # pragma: no cover
 
 
 @njit(inline="always")
-def _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okind, oidx, oscale,
-             a_prev, y, obs, out, peak):  # fmt: skip  # pragma: no cover
-    """Observation, reward terms and running peaks of one control step (see ``_post``).
+def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):  # pragma: no cover
+    """Observation, reward terms and running peaks of one control step (see ``_post``), from
+    the stepper's own states ``zk`` (modal, or physical when ``convert`` is False).
 
-    Reads the physical displacements ``Zs[k, :n]`` of every substep and the full state of the
-    last one only.
+    Every substep: the output rows ``y[:n_pr] = Om zk[k, :n]`` (``Om = outputs[prow] T``, the
+    rows mapped to the stepper's coordinates) as a sweep over the columns (axpys: independent
+    sums, not one latency-bound chain per row). The last substep: the physical entries that
+    ``lin`` reads, displacements ``dsel`` and velocities ``vsel``, into ``Zs[last]`` from the
+    blocks ``Td = T[dsel, :n].T`` and ``Tv = T[vsel, n:].T`` of the map ``T`` (the same sweeps,
+    accumulated in ``y[n_pr + n_lin:]``), then ``lin`` over its nonzeros (CSR). ``prog`` is
+    ``measure_program``'s tuple; the single env and the vector env both run this function.
     """
+    (convert, Omt, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
+     oscale) = prog  # fmt: skip
     sub = cap.shape[0]
-    n2 = Zs.shape[1]
+    n2 = zk.shape[1]
     n = n2 // 2
-    q = Fs.shape[1]
     n_piers, n_ar, dev = ip[0], ip[1], ip[2]
-    n_pr = prow.size
-    n_lin = lin.shape[0]
+    n_pr = Omt.shape[1]
+    n_lin = lptr.size - 1
+    ya = n_pr + n_lin  # y[ya:] accumulates the converted entries
     shear = 0.0
     disp = 0.0
     fdev = 0.0
@@ -98,11 +108,11 @@ def _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okin
     slide = 0.0
     for k in range(sub):
         for i in range(n_pr):
-            row = prow[i]
-            s = 0.0
-            for j in range(n):
-                s += outputs[row, j] * Zs[k, j]
-            y[i] = s
+            y[i] = 0.0
+        for j in range(n):
+            zj = zk[k, j]
+            for i in range(n_pr):
+                y[i] += Omt[j, i] * zj
         for i in range(n_piers):
             vp = abs(y[i])
             mp = abs(y[n_piers + i])
@@ -126,13 +136,32 @@ def _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okin
             fdev = max(fdev, fd)
             peak[5 * n_piers + 1] = max(peak[5 * n_piers + 1], fd)
     last = sub - 1
+    Z = Zs if convert else zk
+    if convert:
+        nd = dsel.size
+        nv = vsel.size
+        for ii in range(nd + nv):
+            y[ya + ii] = 0.0
+        for j in range(n):
+            zd = zk[last, j]
+            zv = zk[last, n + j]
+            for ii in range(nd):
+                y[ya + ii] += Td[j, ii] * zd
+            for ii in range(nv):
+                y[ya + nd + ii] += Tv[j, ii] * zv
+        for ii in range(nd):
+            Zs[last, dsel[ii]] = y[ya + ii]
+        for ii in range(nv):
+            Zs[last, vsel[ii]] = y[ya + nd + ii]
     for i in range(n_lin):
-        s = lin[i, n2 + q] * ag[off + sub]
-        for j in range(n2):
-            s += lin[i, j] * Zs[last, j]
-        for j in range(q):
-            s += lin[i, n2 + j] * Fs[last, j]
-        y[n_pr + i] = s
+        acc = lag[i] * ag[off + sub]
+        for p in range(lptr[i], lptr[i + 1]):
+            j = lcol[p]
+            if j < n2:
+                acc += lval[p] * Z[last, j]
+            else:
+                acc += lval[p] * Fs[last, j - n2]
+        y[n_pr + i] = acc
     for i in range(obs.size):
         kind = okind[i]
         j = oidx[i]
@@ -141,7 +170,9 @@ def _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okin
         elif kind == 1:
             val = Vs[last, j]
         elif kind == 2:
-            mu = law[1, j] - (law[1, j] - law[2, j]) * np.exp(-law[3, j] * abs(Vs[last, j]))
+            vj = Vs[last, j]
+            # mu(|v|); mu(0) = mu_min without the exponential (a stuck element)
+            mu = law[2, j] if vj == 0.0 else law[1, j] - (law[1, j] - law[2, j]) * np.exp(-law[3, j] * abs(vj))
             c = cap[last, j] * law[0, j] * mu
             val = Fs[last, j] / c if c > 0.0 else 0.0
         elif kind == 3:
@@ -166,17 +197,54 @@ def _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okin
 
 
 @njit(cache=True)
-def _post(Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, outputs, prow, lin, law, ip, fp,
-          okind, oidx, oscale, a_prev, y, obs, out, peak):  # fmt: skip  # pragma: no cover
+def _post(Zp, zk, Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, prog, a_prev, y, obs, out,
+          peak):  # fmt: skip  # pragma: no cover
     """Copy one control step into the episode buffers; observation, reward terms, peaks.
 
-    Every substep evaluates the rows ``prow`` of ``outputs`` (VP, MP, DP, DB of each pier, then
-    the abutment-force rows) on ``q`` and updates the running episode peaks ``peak`` (|VP|,
-    |MP|, |DP|, |DB|, |DB - DP| per pier, |AR|, |FD|: the quantities of
-    ``SimulationResult.peaks``). ``out``: 0 max pier shear [kN], 1 max DB [cm], 2 max |device
-    force| [kN], 3 max |abutment force| [kN], 4 max |DB - DP| [m] of the step, 5 action change
-    (from ``_prepare``), 6-9 signed reward terms (shear, disp, force, action), 10 their sum.
+    ``Zp`` the physical states of the substeps (recorded), ``zk`` the stepper's own (measured,
+    ``Zs`` a work block of their shape). Every substep evaluates the rows ``prow`` of
+    ``outputs`` (VP, MP, DP, DB of each pier, then the abutment-force rows) and updates the
+    running episode peaks ``peak`` (|VP|, |MP|, |DP|, |DB|, |DB - DP| per pier, |AR|, |FD|: the
+    quantities of ``SimulationResult.peaks``). ``out``: 0 max pier shear [kN], 1 max DB [cm],
+    2 max |device force| [kN], 3 max |abutment force| [kN], 4 max |DB - DP| [m] of the step,
+    5 action change (from ``_prepare``), 6-9 signed reward terms (shear, disp, force, action),
+    10 their sum.
     """
-    _record(Zs, Fs, Vs, Ss, its, cap, off, X, S, It)
-    _measure(Zs, Fs, Vs, Ss, cap, ag, off, outputs, prow, lin, law, ip, fp, okind, oidx, oscale,
-             a_prev, y, obs, out, peak)  # fmt: skip
+    _record(Zp, Fs, Vs, Ss, its, cap, off, X, S, It)
+    _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak)
+
+
+def _csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Row pointers, column indices (ascending) and values of the nonzeros of ``M``."""
+    cols = [np.flatnonzero(row) for row in M]
+    ptr = np.zeros(len(cols) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([c.size for c in cols])
+    col = np.concatenate(cols).astype(np.int64) if cols else np.zeros(0, dtype=np.int64)
+    val = np.concatenate([row[c] for row, c in zip(M, cols, strict=True)]) if cols else np.zeros(0)
+    return ptr, col, val
+
+
+def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscale, n_dof: int,
+                    q: int) -> tuple:  # fmt: skip
+    """The program ``prog`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
+    its map ``T = kron(I2, Phi)``, else None), ``Omt`` (the rows ``outputs[prow]`` in the
+    stepper's coordinates, transposed), the physical entries ``lin`` reads (``dsel``, ``vsel``)
+    with their blocks ``Td``, ``Tv`` of ``T``, ``lin`` in CSR form with its ground-acceleration
+    column ``lag``, then ``law, ip, fp, okind, oidx, oscale``. ``_measure``'s ``y`` needs
+    ``prow.size + lin.shape[0] + 2 n_dof`` entries."""
+    n, n2 = n_dof, 2 * n_dof
+    convert = to_phys is not None
+    T = np.eye(n2) if to_phys is None else np.asarray(to_phys, dtype=float)
+    if np.any(T[:n, n:]) or np.any(T[n:, :n]):  # positions from positions only
+        raise ValueError("the stepper's modal-to-physical map must be block diagonal")
+    O = np.ascontiguousarray(outputs[prow][:, :n], dtype=float)
+    Omt = np.zeros((n, O.shape[0]))
+    _mul(np.ascontiguousarray(T[:n, :n].T), np.ascontiguousarray(O.T), Omt)  # (O T[:n, :n])'
+    L = np.ascontiguousarray(lin[:, : n2 + q])
+    lptr, lcol, lval = _csr(L)
+    dsel = np.unique(lcol[lcol < n]).astype(np.int64)
+    vsel = np.unique(lcol[(lcol >= n) & (lcol < n2)]).astype(np.int64)
+    Td = np.ascontiguousarray(T[dsel, :n].T)
+    Tv = np.ascontiguousarray(T[vsel, n:].T)
+    return (convert, Omt, dsel, vsel, Td, Tv, lptr, lcol, lval, np.ascontiguousarray(lin[:, n2 + q]),
+            law, ip, fp, okind, oidx, oscale)  # fmt: skip

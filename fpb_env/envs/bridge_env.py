@@ -57,7 +57,7 @@ from ._config import (  # noqa: F401  (re-exported: the public names of this mod
     peaks_dict,
     pick_motion,
 )
-from ._kernels import _post, _prepare
+from ._kernels import _post, _prepare, measure_program
 from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
@@ -355,7 +355,12 @@ class FPBBridgeEnv(gym.Env):
         self._act_shape = (n_act,)
         self._out = np.zeros(11)
         self._n_obs = int(self._okind.size)
-        self._y = np.zeros(self._prow.size + self._lin.shape[0])
+        st = self.stepper
+        self._prog = measure_program(st._to_phys, self._outputs, self._prow, self._lin, self._law,
+                                     self._ip, self._fp, self._okind, self._oidx, self._oscale,
+                                     m.n_dof, m.n_friction)  # fmt: skip
+        self._y = np.zeros(self._prow.size + self._lin.shape[0] + 2 * m.n_dof)
+        self._Zs = np.zeros((self.substeps, 2 * m.n_dof))
         self._cap = np.zeros((self.substeps, m.n_friction))
         self._X = np.zeros((0, 2 * m.n_dof + 3 * m.n_friction))
         self._S = np.zeros((0, m.n_friction), dtype=np.int8)
@@ -469,10 +474,8 @@ class FPBBridgeEnv(gym.Env):
         st = self.stepper
         st.advance(self._ag[off + 1 : off + 1 + sub], self._cap)
         obs = np.empty(self._n_obs, dtype=np.float32)
-        _post(st.Z, st.F, st.V, st.S, st.iters, self._cap, self._ag, off, self._X, self._S,
-              self._It, self._outputs, self._prow, self._lin, self._law, self._ip, self._fp,
-              self._okind, self._oidx, self._oscale, self._a_prev, self._y, obs, out,
-              self._peak)  # fmt: skip
+        _post(st.Z, st._Zk, self._Zs, st.F, st.V, st.S, st.iters, self._cap, self._ag, off, self._X,
+              self._S, self._It, self._prog, self._a_prev, self._y, obs, out, self._peak)  # fmt: skip
         self._k += 1
         v = out.tolist()
         terminated = v[4] > self._disp_cap

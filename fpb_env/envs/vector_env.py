@@ -36,7 +36,7 @@ from gymnasium.vector.utils import batch_space
 from .._threads import _ctl as _blas_controller
 from ..ground_motion import GroundMotion
 from ._config import _nonneg, check_options, episode_steps, initial_obs, peaks_dict, pick_motion
-from ._vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, sparse_program, vec_step
+from ._vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, vec_step
 from .bridge_env import FPBBridgeEnv
 
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
@@ -167,7 +167,7 @@ class FPBBridgeVectorEnv(VectorEnv):
         prm = np.array([env._disp_cap, env._penalty, env.control_dt, env._noise])
         self._ctl = (env._ctrl, env._lo, env._hi, float(env._decay), float(env._max_step))
         self._mats = (*st._mats, *st._law, st._code)
-        self._prog = sparse_program(env)
+        self._prog = env._prog  # the single env's measure program (same values)
         self._prm, self._cap_steps = prm, _NO_CAP if cap is None else cap
         self._a0, self._level0 = env._a0, env._level0
         z = np.zeros
@@ -186,7 +186,7 @@ class FPBBridgeVectorEnv(VectorEnv):
         self._Zk, self._Zp = z((nt, sub, n2)), z((nt, sub, n2))
         self._F, self._S, self._V = z((nt, sub, q)), z((nt, sub, q), dtype=np.int8), z((nt, sub, q))
         self._its = z((nt, sub), dtype=np.int32)
-        self._y = z((nt, env._prow.size + env._lin.shape[0]))
+        self._y = z((nt, env._prow.size + env._lin.shape[0] + n2))
         self._wq, self._wn, self._wb = z((nt, 5, q)), z((nt, n2)), z((nt, q), dtype=np.bool_)
         self._out = z((nt, N_OUT))
         self._obs = z((N, self._n_obs), dtype=np.float32)
