@@ -8,9 +8,8 @@ as in ``Stepper``: physical ``z = [q; q_dot]`` [m, m/s], friction forces [N], ag
 
 from __future__ import annotations
 
-import numpy as np
-
 import numba
+import numpy as np
 
 from ._linalg import mul
 from .kernel import CHUNK_STRIDE, run_batch, work_arrays
