@@ -19,7 +19,8 @@ Sections (each prints a table; ``--out`` writes everything as JSON):
    ``-doRayleigh 1``) but not on the flatSliderBearing, whose stiff elastic branch would otherwise
    become a dashpot ``beta kInit`` in parallel with the slider; the normal load N = W_i applied
    on a slider node, not from self-weight.
-4. Env steps per second of the vector env (filled in by the lead; skipped until it exists).
+4. Env steps per second for N = 1, 16, 256, 1024 through ``gymnasium.make_vec`` (the native
+   vector env) and through the SB3 adapter (``scripts/bench_vec_env.py``'s timings).
 5. Viaduct scaling: step cost against n_dof and the number of bearings q, modal and full paths.
 
 Wall-clock timings are best of ``--repeat`` runs; the machine (2 cores) may be shared, so the load
@@ -1009,51 +1010,42 @@ def bench_opensees(gm: GroundMotion, dt: float, repeat: int, refs: dict) -> dict
 # 4. vector env
 # ------------------------------------------------------------------------------------------------
 def bench_vector_env(sizes, quick: bool, repeat: int) -> dict:
-    """Env steps per second of ``fpb_env.envs.vector_env.FPBBridgeVectorEnv`` (default env
-    arguments: control_dt 0.02 s, dt 0.005 s, i.e. 4 exact steps per env step), random actions
-    drawn in advance, autoreset included; best of ``repeat``.
-
-    TODO(lead): the vector env is the lead's; adjust the construction here if its API changes.
-    Any failure is reported as ``{"skipped": reason}`` and the section is skipped.
-    """
+    """Env steps per second through ``gymnasium.make_vec(..., vectorization_mode=
+    "vector_entry_point")`` (``FPBBridgeVectorEnv``) and through the SB3 adapter (with and
+    without the per-step infos), as ``scripts/bench_vec_env.py`` times them: default env
+    arguments (control_dt 0.02 s, dt 0.005 s: 4 exact steps per env step), random actions, the
+    reset outside the timed windows (a window with an episode end includes its autoresets);
+    plus, for make_vec, one whole episode of every sub-env and the step that resets them all.
+    Any failure is reported as ``{"skipped": reason}``."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
     try:
-        from fpb_env.envs.vector_env import FPBBridgeVectorEnv
-    except ImportError:
-        return {"skipped": "fpb_env.envs.vector_env does not exist yet (the lead is building it)"}
-    print(f"\n[4] vector env (FPBBridgeVectorEnv, default arguments), random actions, best of {repeat}")
-    print(f"{'N':>5} {'vector steps':>12} {'env steps/s':>13} {'bridge-steps/s':>15} {'us/step()':>10}")
+        import bench_vec_env as bv
+    except ImportError as exc:
+        return {"skipped": f"scripts/bench_vec_env.py not importable: {exc}"}
+    print(f"\n[4] vector env through make_vec and the SB3 adapter, random actions, best of {repeat}")
+    print(f"{'front end':32s} {'N':>5s} {'us/step':>9s} {'env-steps/s':>12s} {'bridge-steps/s':>15s}")
     rows = []
+    kwargs = {"control_dt": 0.02, "dt": 0.005}
     try:
         for N in sizes:
-            env = FPBBridgeVectorEnv(num_envs=N)
-            steps = int(np.clip((2e3 if quick else 2e5) / N, 20, 5000))
-            env.action_space.seed(0)
-            actions = [env.action_space.sample() for _ in range(steps)]
-            env.reset(seed=0)
-            env.step(actions[0])  # compile / warm up
-
-            def run(env=env, actions=actions):
-                env.reset(seed=0)
-                for a in actions:
-                    env.step(a)
-
-            t = best_of(run, repeat)
-            r = {
-                "N": N,
-                "vector_steps": steps,
-                "substeps": int(env.substeps),
-                "env_steps_per_s": N * steps / t,
-                "bridge_steps_per_s": N * steps * env.substeps / t,
-                "us_per_vector_step": 1e6 * t / steps,
-            }
-            rows.append(r)
-            env.close()
-            print(
-                f"{N:>5} {steps:>12} {r['env_steps_per_s']:>13,.0f} "
-                f"{r['bridge_steps_per_s']:>15,.0f} {r['us_per_vector_step']:>10.1f}"
-            )
-    except Exception as exc:  # noqa: BLE001  (the vector env may still be in progress)
-        return {"skipped": f"FPBBridgeVectorEnv failed: {type(exc).__name__}: {exc}", "rows": rows}
+            steps = int(np.clip((2e3 if quick else 1e5) / N, 20, 200))
+            runs = [bv.bench_gymnasium(N, steps, repeat, not quick, kwargs)]
+            if not quick:
+                runs += [bv.bench_sb3(N, steps, repeat, kwargs, step_info=si) for si in (True, False)]
+            for r in runs:
+                rows.append(r)
+                print(f"{r['front_end']:32s} {N:5d} {r['us_per_vector_step']:9.1f} "
+                      f"{r['env_steps_per_s']:12,.0f} {r['bridge_steps_per_s']:15,.0f}")  # fmt: skip
+                if "episode_bridge_steps_per_s" in r:
+                    print(f"{'  whole episode incl. resets':32s} {N:5d} {'':9s} {'':12s} "
+                          f"{r['episode_bridge_steps_per_s']:15,.0f}")  # fmt: skip
+    except Exception as exc:  # noqa: BLE001  (an optional front end may be missing)
+        return {"skipped": f"vector env benchmark failed: {type(exc).__name__}: {exc}", "rows": rows}
+    at256 = [r["bridge_steps_per_s"] for r in rows if r["num_envs"] == 256 and "make_vec" in r["front_end"]]
+    if at256:
+        ok = at256[0] >= 5e6
+        print(f"    goal >= 5,000,000 bridge-steps/s at N = 256 through make_vec: "
+              f"{'met' if ok else 'NOT met'} ({at256[0]:,.0f})")  # fmt: skip
     return {"rows": rows}
 
 
