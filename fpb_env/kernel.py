@@ -39,7 +39,7 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
     """The stepping core (see the module doc): ``w.size`` steps of one bridge with the model
     ``mats`` and the work arrays ``work = (f, vhat, cap, zhat, mask, rhs, sol)``; inlined into
     ``run_steps``, ``run_batch`` and the vector env's kernel, so all share these operations."""
-    linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method = mats
+    linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method = mats
     f, vhat, cap, zhat, mask, rhs, sol = work
     N = z.size
     q = W.size
@@ -63,13 +63,34 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
             fj = f_prev[j]
             for i in range(N):
                 zhat[i] += B0[j, i] * fj
-        for i in range(q):  # Cv holds only the velocity columns (v = B' q_dot)
+        n_it = 0
+        stuck = method == EXACT and K.shape[0] == q and q > 0
+        for i in range(q if stuck else 0):
+            stuck = status[i] == 0
+            if not stuck:
+                break
+        if stuck:  # all stuck before: try all stuck now, f = -D^-1 v_hat = K z_hat (no v_hat)
+            for i in range(q):
+                s = 0.0
+                for j in range(n):
+                    s += K[i, j] * zhat[n + j]
+                f[i] = s
+                cap_i = c[i] * W[i] * mu_min[i]
+                if not (cap_i > 0.0 and abs(s) <= cap_i * (1.0 + 1e-12)):  # as solve_box
+                    stuck = False
+                    break
+            if stuck:
+                for i in range(q):
+                    v[i] = 0.0
+                n_it = 1
+        for i in range(0 if stuck else q):  # Cv holds only the velocity columns (v = B' q_dot)
             s = 0.0
             for j in range(n):
                 s += Cv[i, j] * zhat[n + j]
             vhat[i] = s
-        n_it = 0
-        if method == EXACT:
+        if stuck:
+            pass
+        elif method == EXACT:
             for i in range(q):
                 if status[i] == 0:
                     v[i] = 0.0
@@ -130,7 +151,7 @@ def work_arrays(q: int, n2: int, rows: int = 1) -> tuple:
 # caller's and nothing is allocated): with it, every array access through the inlined core's
 # tuples cost atomic count updates, 2.5-3x the step itself (single bridge, isolated, Kobe).
 @njit(cache=True, _nrt=False)
-def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
+def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method,
               z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m,
               work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
@@ -140,7 +161,7 @@ def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, m
     V, iters`` receive the state, forces, status, sliding velocities and solver counts; ``work``
     is row 0 of ``work_arrays``. Returns the last ag (the next call's ``w_prev``).
     """
-    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method)
+    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method)
     wk = (work[0][0], work[1][0], work[2][0], work[3][0], work[4][0], work[5][0], work[6][0])
     return _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
                   cache_mask, cache_m, wk)
@@ -160,7 +181,7 @@ def _batch_chunk(lo, hi, mats, z, f_prev, w_prev, status, v, w, cap_mult, iters,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method,
+def run_batch(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method,
               z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask, cache_m, n_chunks,
               hist, work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
@@ -173,7 +194,7 @@ def run_batch(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, m
     kept (the caller reads its outputs from ``z``, ``f_prev``).
     """
     nb = z.shape[0]
-    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, W, mu_max, mu_min, rate, method)
+    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method)
     Z, F, S, V, its = hist
     for c in prange(n_chunks):
         t = c * CHUNK_STRIDE

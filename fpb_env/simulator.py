@@ -117,9 +117,10 @@ class Stepper:
             diag = [np.zeros(n)] * 4
         self.discrete = d
         c = np.ascontiguousarray
+        D = Cv @ d.B1
         self._mats = (
             MODAL if self.linear == "modal" else FULL, c(d.A), *(c(x) for x in diag),
-            c(d.B0.T), c(d.B1.T), c(d.E0), c(d.E1), c(Cv[:, n:]), c(Cv @ d.B1),
+            c(d.B0.T), c(d.B1.T), c(d.E0), c(d.E1), c(Cv[:, n:]), c(D), c(_stick_gain(D, Cv[:, n:])),
         )  # fmt: skip  # B0, B1 transposed and the velocity columns of Cv: the kernel's layout
         fr = m.friction
         self._law = (
@@ -207,6 +208,16 @@ class Stepper:
         self._rows = m if self._to_phys is not None else 0
         self.step_count += m
         return m
+
+
+def _stick_gain(D: np.ndarray, Cvv: np.ndarray) -> np.ndarray:
+    """``K = -D^-1 Cv`` (velocity columns): the forces that keep every element stuck,
+    ``f = K z_hat`` (``v = v_hat + D f = 0``), the kernel's fast path for a step that starts and
+    ends all stuck; empty (no fast path) when D is ill-conditioned or there is no element."""
+    q = D.shape[0]
+    if q == 0 or not np.all(np.isfinite(D)) or np.linalg.cond(D) > 1e10:
+        return np.zeros((0, Cvv.shape[1]))
+    return -np.linalg.solve(D, Cvv)
 
 
 def _classical_modes(model: StructuralModel) -> np.ndarray | None:

@@ -9,13 +9,13 @@ the same states); ``tests/test_vector_env.py`` checks it. No episode histories a
 
 Speed. A call of a compiled function costs two atomic reference-count updates per array
 argument (and per array view made); that dominated the vector step (and makes threads contend
-for the shared arrays' counters). So ``_one``, the step of one bridge, is compiled without
-reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the caller), and
-what it calls is inlined into it (``inline="always"``: ``_steps``, ``_measure`` and, from their
-own Python source, ``_kernels._prepare``, ``shear_balance.solve_box`` and ``_capacity``), their
-arguments grouped in tuples (CPython passes a call of more than 30 arguments as ``*args``,
-which numba cannot inline). ``_one`` itself is not inlined into ``vec_step``: numba 0.68 drops
-a statement when it does. The bridges are split into one chunk per row of the work arrays
+for the shared arrays' counters). So ``_chunk``, the step of a chunk of bridges, is compiled
+without reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the
+caller), and what it calls is inlined into it (``inline="always"``: ``_one``, the step of one
+bridge, ``_steps``, ``_measure`` and, from their own Python source, ``_kernels._prepare``,
+``shear_balance.solve_box`` and ``_capacity``), their arguments grouped in tuples (CPython
+passes a call of more than 30 arguments as ``*args``, which numba cannot inline). ``_chunk``
+itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it does. The bridges are split into one chunk per row of the work arrays
 (``prange`` over the chunks), so each thread has its own work arrays, which stay in cache; the
 rows are ``THREAD_STRIDE`` apart, so no two threads write to one cache line. (Not
 ``numba.get_thread_id()`` for the row: cached, it fails to link when reloaded, numba 0.68.)
@@ -49,7 +49,7 @@ INFO_KEYS = ("time", "reward_shear", "reward_disp", "reward_force", "reward_acti
 _prepare_i = njit(inline="always")(_prepare.py_func)
 
 
-@njit(cache=True, _nrt=False)
+@njit(inline="always")
 def _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
     """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended."""
     reward, term, trunc, done, info = res
@@ -103,6 +103,16 @@ def _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):
     return 0
 
 
+@njit(cache=True, _nrt=False)
+def _chunk(lo, hi, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
+    """Bridges ``lo ... hi - 1`` with the work row ``t``: one call per chunk, not per bridge
+    (a call passes the argument tuples by value: ~100 ns a bridge); returns the episodes ended."""
+    ended = 0
+    for b in range(lo, hi):
+        ended += _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+    return ended
+
+
 @njit(cache=True, parallel=True)
 def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
              max_steps):  # fmt: skip  # pragma: no cover
@@ -119,7 +129,7 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
     entries, the sensors); results ``res = (reward, term, trunc, done, info)`` (``done[b]`` set
     when the episode ends, column ``b`` of ``info`` the rows ``INFO_KEYS``); per-thread work
     arrays ``work = (cap, Zk, Zp, Fs, Ss, Vs, its, y, out, wq, wn, wb)`` (row ``t`` for the
-    chunk ``t / THREAD_STRIDE``; ``_one`` gets ``t``); ``prm =
+    chunk ``t / THREAD_STRIDE``; ``_chunk`` gets ``t``); ``prm =
     (displacement capacity [m], termination penalty, control_dt [s], noise std)``;
     ``max_steps`` the TimeLimit cap.
 
@@ -135,10 +145,8 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
     if parallel:  # one chunk of bridges per row of the work arrays
         n_chunks = work[0].shape[0] // THREAD_STRIDE
         for c in prange(n_chunks):
-            for b in range(c * nb // n_chunks, (c + 1) * nb // n_chunks):
-                ended += _one(b, c * THREAD_STRIDE, active, actions, ctl, mats, prog, st, res,
-                              work, prm, max_steps)  # fmt: skip
+            ended += _chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE, active,
+                            actions, ctl, mats, prog, st, res, work, prm, max_steps)  # fmt: skip
     else:  # no thread hand-off for a few bridges
-        for b in range(nb):
-            ended += _one(b, 0, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+        ended = _chunk(0, nb, 0, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
     return ended
