@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import os
 
-# Sleep, don't spin, between parallel regions: on a loaded machine spinning OpenMP workers lose
-# the CPU and every region waits a scheduler time slice (set before numba starts its threads).
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# Spin briefly, then sleep, between parallel regions: on a loaded machine endlessly spinning
+# OpenMP workers lose the CPU and every region waits a scheduler time slice (set before numba
+# starts its threads).
+if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
+    os.environ.update(OMP_WAIT_POLICY="PASSIVE", GOMP_SPINCOUNT="20000")  # as fpb_env._threads
 
 import argparse  # noqa: E402
 import json  # noqa: E402
@@ -143,7 +145,8 @@ def main(argv: list[str] | None = None) -> dict:
     load1 = os.getloadavg()
     print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {os.cpu_count()} CPUs; numba "
           f"{numba.__version__}, {numba.get_num_threads()} threads, layer "
-          f"{numba.threading_layer()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}")  # fmt: skip
+          f"{numba.threading_layer()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
+          f"GOMP_SPINCOUNT={os.environ.get('GOMP_SPINCOUNT')}")  # fmt: skip
     result = {"rows": rows, "goal_bridge_steps_per_s": GOAL, "goal_met_at_256": verdict,
               "loadavg_before": load0, "loadavg_after": load1, "cpus": os.cpu_count(),
               "numba": numba.__version__, "numba_threads": numba.get_num_threads(),

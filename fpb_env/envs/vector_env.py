@@ -14,16 +14,17 @@ Threads: ``numba.get_num_threads()`` workers step the bridges when ``parallel`` 
 ``PARALLEL_MIN_ENVS``). Resets run their BLAS calls (the synthetic records' filter design) on
 one thread (``threadpoolctl``, as ``fpb_env._threads``): otherwise OpenBLAS's worker threads spin-wait
 after every reset and take a core from the stepping threads. Importing this module sets
-``OMP_WAIT_POLICY=PASSIVE`` unless it is set already: numba's OpenMP workers then sleep
-between the per-step parallel regions instead of spinning. On a shared machine a spinning
-worker loses its CPU and every region then waits for a scheduler time slice (measured on the
-2-core project machine under load: 15 ms instead of 2.5 ms per vector step at N = 256). It
-takes effect only before numba's first parallel launch in the process.
+``OMP_WAIT_POLICY=PASSIVE`` with ``GOMP_SPINCOUNT=20000`` unless either is set already
+(``fpb_env._threads.openmp_wait_defaults``): numba's OpenMP workers then spin only briefly
+between the per-step parallel regions, and sleep after that instead of spinning on. On a
+shared machine an endlessly spinning worker loses its CPU and every region then waits for a
+scheduler time slice (measured on the 2-core project machine beside two CPU hogs: 8 ms instead
+of 0.45 ms per vector step at N = 256). It takes effect only before numba's first parallel
+launch in the process.
 """
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numba
@@ -34,12 +35,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .._threads import _ctl as _blas_controller
+from .._threads import openmp_wait_defaults
 from ..ground_motion import GroundMotion
 from ._config import _nonneg, check_options, episode_steps, initial_obs, peaks_dict, pick_motion
 from ._vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, vec_step
 from .bridge_env import FPBBridgeEnv
 
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+openmp_wait_defaults()
 
 _MASK_KEYS = tuple("_" + key for key in INFO_KEYS)
 NOISE_BLOCK = 64  # control steps of observation noise drawn at once per sub-env
