@@ -85,34 +85,43 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     the stepper's own states ``zk`` (modal, or physical when ``convert`` is False).
 
     Every substep: the output rows ``y[:n_pr] = Om zk[k, :n]`` (``Om = outputs[prow] T``, the
-    rows mapped to the stepper's coordinates) as a sweep over the columns (axpys: independent
-    sums, not one latency-bound chain per row). The last substep: the physical entries that
+    rows mapped to the stepper's coordinates), four rows at a time in registers (``Om4``:
+    independent sums, not one latency-bound chain per row; each still adds its products in
+    ascending column order from 0.0). The last substep: the physical entries that
     ``lin`` reads, displacements ``dsel`` and velocities ``vsel``, into ``Zs[last]`` from the
     blocks ``Td = T[dsel, :n].T`` and ``Tv = T[vsel, n:].T`` of the map ``T`` (the same sweeps,
     accumulated in ``y[n_pr + n_lin:]``), then ``lin`` over its nonzeros (CSR). ``prog`` is
     ``measure_program``'s tuple; the single env and the vector env both run this function.
     """
-    (convert, Omt, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
+    (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
      oscale) = prog  # fmt: skip
     sub = cap.shape[0]
     n2 = zk.shape[1]
     n = n2 // 2
     n_piers, n_ar, dev = ip[0], ip[1], ip[2]
-    n_pr = Omt.shape[1]
     n_lin = lptr.size - 1
-    ya = n_pr + n_lin  # y[ya:] accumulates the converted entries
+    ya = n_pr + n_lin + 3  # y[ya:] accumulates the converted entries (3: Om4's padding rows)
     shear = 0.0
     disp = 0.0
     fdev = 0.0
     fab = 0.0
     slide = 0.0
     for k in range(sub):
-        for i in range(n_pr):
-            y[i] = 0.0
-        for j in range(n):
-            zj = zk[k, j]
-            for i in range(n_pr):
-                y[i] += Omt[j, i] * zj
+        for blk in range(Om4.shape[0]):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for j in range(n):
+                zj = zk[k, j]
+                a0 += Om4[blk, j, 0] * zj
+                a1 += Om4[blk, j, 1] * zj
+                a2 += Om4[blk, j, 2] * zj
+                a3 += Om4[blk, j, 3] * zj
+            y[4 * blk] = a0  # rows past n_pr (padding) land in y[n_pr:], overwritten below
+            y[4 * blk + 1] = a1
+            y[4 * blk + 2] = a2
+            y[4 * blk + 3] = a3
         for i in range(n_piers):
             vp = abs(y[i])
             mp = abs(y[n_piers + i])
@@ -227,24 +236,35 @@ def _csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscale, n_dof: int,
                     q: int) -> tuple:  # fmt: skip
     """The program ``prog`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
-    its map ``T = kron(I2, Phi)``, else None), ``Omt`` (the rows ``outputs[prow]`` in the
-    stepper's coordinates, transposed), the physical entries ``lin`` reads (``dsel``, ``vsel``)
-    with their blocks ``Td``, ``Tv`` of ``T``, ``lin`` in CSR form with its ground-acceleration
-    column ``lag``, then ``law, ip, fp, okind, oidx, oscale``. ``_measure``'s ``y`` needs
-    ``prow.size + lin.shape[0] + 2 n_dof`` entries."""
+    its map ``T = kron(I2, Phi)``, else None), ``Om4`` (the rows ``outputs[prow]`` in the
+    stepper's coordinates, in blocks of four rows: ``Om4[b, j, r]`` is row ``4 b + r``, column
+    ``j``; zero padding) and their number ``n_pr``, the physical entries ``lin`` reads (``dsel``,
+    ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``, ``lin`` in CSR form with its
+    ground-acceleration column ``lag``, then ``law, ip, fp, okind, oidx, oscale``. ``_measure``'s
+    ``y`` needs ``measure_work_size`` entries."""
     n, n2 = n_dof, 2 * n_dof
     convert = to_phys is not None
     T = np.eye(n2) if to_phys is None else np.asarray(to_phys, dtype=float)
     if np.any(T[:n, n:]) or np.any(T[n:, :n]):  # positions from positions only
         raise ValueError("the stepper's modal-to-physical map must be block diagonal")
     O = np.ascontiguousarray(outputs[prow][:, :n], dtype=float)
-    Omt = np.zeros((n, O.shape[0]))
+    n_pr = O.shape[0]
+    Omt = np.zeros((n, n_pr))
     _mul(np.ascontiguousarray(T[:n, :n].T), np.ascontiguousarray(O.T), Omt)  # (O T[:n, :n])'
+    Om4 = np.zeros(((n_pr + 3) // 4, n, 4))
+    for i in range(n_pr):
+        Om4[i // 4, :, i % 4] = Omt[:, i]
     L = np.ascontiguousarray(lin[:, : n2 + q])
     lptr, lcol, lval = _csr(L)
     dsel = np.unique(lcol[lcol < n]).astype(np.int64)
     vsel = np.unique(lcol[(lcol >= n) & (lcol < n2)]).astype(np.int64)
     Td = np.ascontiguousarray(T[dsel, :n].T)
     Tv = np.ascontiguousarray(T[vsel, n:].T)
-    return (convert, Omt, dsel, vsel, Td, Tv, lptr, lcol, lval, np.ascontiguousarray(lin[:, n2 + q]),
-            law, ip, fp, okind, oidx, oscale)  # fmt: skip
+    return (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval,
+            np.ascontiguousarray(lin[:, n2 + q]), law, ip, fp, okind, oidx, oscale)  # fmt: skip
+
+
+def measure_work_size(n_out_rows: int, n_lin: int, n_dof: int) -> int:
+    """Entries of ``_measure``'s work vector ``y`` for ``prow.size`` output rows, ``lin.shape[0]``
+    observed rows and ``n_dof`` DOFs."""
+    return n_out_rows + n_lin + 3 + 2 * n_dof
