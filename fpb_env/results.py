@@ -19,6 +19,7 @@ import numpy as np
 from ._linalg import mul
 from .assembly import StructuralModel
 from .energy import EnergyTerms, energy_terms
+from .state_space import foh_matrices
 from .units import CM, KN
 
 
@@ -175,27 +176,67 @@ class SimulationResult:
         """max |input - (kinetic + strain + damping + friction)| / max input energy [-]."""
         return self.energy.residual
 
-    def peaks(self) -> dict[str, float]:
+    def peaks(self, within_steps: bool | int = False) -> dict[str, float]:
         """Peak absolute responses in the paper's units (Table II).
 
         Keys: ``VP1..VPn`` [kN], ``MP1..MPn`` [kN-m], ``DP1..DPn`` [cm], ``DB1..DBn`` [cm],
         ``S1..Sn`` (bearing sliding DB - DP) [cm], ``AR`` [kN] (0 where there is none), and
         ``FD`` [kN], the device force, where there is an abutment device.
+
+        Parameters
+        ----------
+        within_steps : bool or int
+            False (default): the maxima over the step times ``t_k``. True, or a number m >= 2 of
+            sub-intervals (True: 8): also over the simulator's own trajectory inside every step,
+            at ``t_k + j dt / m``: the exact solution of eq. 9 for the friction forces and ground
+            acceleration linear within the step (the loads eq. 15 assumes; the state at a node from
+            the augmented exponential, as ``energy``). No re-integration: a peak that falls between
+            two steps is no longer cut to the nearer step. ``FD`` stays on the step times (the
+            force is linear within a step).
         """
-        out: dict[str, float] = {}
-        pk = lambda a: float(np.max(np.abs(a)))  # noqa: E731
+        m = _sub_intervals(within_steps)
+        Y = np.abs(mul(self.displacement, self.model.outputs.T)).max(axis=0) if self.time.size else None
+        labels = list(self.model.output_labels)
         n = self.n_piers
+        dbdp = np.array([[labels.index(f"DB{i + 1}"), labels.index(f"DP{i + 1}")] for i in range(n)], dtype=int)
+        slide = np.abs(self.bearing_sliding).max(axis=0)
+        for q in self._in_step_displacements(m):
+            y = mul(q, self.model.outputs.T)
+            Y = np.maximum(Y, np.abs(y).max(axis=0))
+            slide = np.maximum(slide, np.abs(y[:, dbdp[:, 0]] - y[:, dbdp[:, 1]]).max(axis=0))
+        pk = dict(zip(labels, Y.tolist(), strict=True))
+        out: dict[str, float] = {}
+        for key, unit in (("VP", KN), ("MP", KN), ("DP", CM), ("DB", CM)):
+            for i in range(n):
+                out[f"{key}{i + 1}"] = pk[f"{key}{i + 1}"] / unit
+        ar = [pk[lab] for lab in labels if lab.startswith(("AR_", "deck_end_force_"))]
+        out["AR"] = max(ar) / KN if ar else 0.0
         for i in range(n):
-            out[f"VP{i + 1}"] = pk(self.response[f"VP{i + 1}"]) / KN
-        for i in range(n):
-            out[f"MP{i + 1}"] = pk(self.response[f"MP{i + 1}"]) / KN
-        for i in range(n):
-            out[f"DP{i + 1}"] = pk(self.response[f"DP{i + 1}"]) / CM
-        for i in range(n):
-            out[f"DB{i + 1}"] = pk(self.response[f"DB{i + 1}"]) / CM
-        out["AR"] = pk(self.abutment_reaction) / KN
-        for i in range(n):
-            out[f"S{i + 1}"] = pk(self.response[f"DB{i + 1}"] - self.response[f"DP{i + 1}"]) / CM
+            out[f"S{i + 1}"] = float(slide[i]) / CM
         if self.model.device_index is not None:
-            out["FD"] = pk(self.device_force) / KN
+            out["FD"] = float(np.max(np.abs(self.device_force))) / KN
         return out
+
+    def _in_step_displacements(self, m: int):
+        """DOF displacements at ``t_k + j dt / m`` (j = 1 ... m - 1) of every step, one array
+        ``(n_steps, n_dof)`` per j (none for m = 1)."""
+        if m < 2 or self.time.size < 2:
+            return
+        n = self.model.n_dof
+        sysm = self.system
+        Z = np.hstack([self.displacement, self.velocity])[:-1]
+        P = np.column_stack([self.friction_force, self.ground_acceleration])
+        p0, slope = P[:-1], np.diff(P, axis=0) / self.dt  # loads linear within each step
+        G = np.column_stack([sysm.B_f, sysm.B_g])
+        for j in range(1, m):
+            Phi, G1, G2 = foh_matrices(sysm.A, G, j * self.dt / m)
+            yield mul(Z, Phi[:n].T) + mul(p0, G1[:n].T) + mul(slope, G2[:n].T)
+
+
+def _sub_intervals(within_steps) -> int:
+    """Sub-intervals per step of ``peaks(within_steps=...)``: 1 (step times only), 8 for True."""
+    if isinstance(within_steps, bool | np.bool_):
+        return 8 if within_steps else 1
+    if isinstance(within_steps, int | np.integer) and within_steps >= 2:
+        return int(within_steps)
+    raise ValueError(f"within_steps must be a bool or an integer >= 2, got {within_steps!r}")

@@ -372,7 +372,7 @@ def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> 
         "event-driven reference; wall time per run [ms]"
     )
     labels = ["ours (exact)"] + [v[0] for v in NEWMARK_VARIANTS]
-    grid_head = f" {'ours/grid %':>11} {'ref@grid %':>10}"
+    grid_head = f" {'ours/grid %':>11} {'ref@grid %':>10} {'in-step %':>9}"
     head = f"{'case':>26} {'dt':>6} " + " ".join(f"{lab + ' %':>14} {'ms':>7}" for lab in labels)
     out = {"rows": [], "references": {}, "summary": []}
     warm = truncate(cases[0][2], 1.0)
@@ -408,7 +408,10 @@ def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> 
                 "ours_vs_reference_on_step_grid": peak_error(res.peaks(), grid)[0],
                 # what reading the exact solution at the step times alone costs (peak sampling)
                 "reference_on_step_grid_error": peak_error(grid, ref["peaks"])[0],
-            }
+                # our peaks over the trajectory inside the steps too (peaks(within_steps=True))
+                "ours_in_step": dict(zip(("error", "worst_key"),
+                                         peak_error(res.peaks(within_steps=True), ref["peaks"]), strict=True)),
+            }  # fmt: skip
             for lab, reg, kw in NEWMARK_VARIANTS:
                 r = simulate_newmark(model, gm, dt, reg, **kw)
                 e_nm, worst_nm = peak_error(r["peaks"], ref["peaks"])
@@ -433,12 +436,14 @@ def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> 
             grid = (
                 f" {100 * row['ours_vs_reference_on_step_grid']:>11.3f}"
                 f" {100 * row['reference_on_step_grid_error']:>10.3f}"
+                f" {100 * row['ours_in_step']['error']:>9.3f}"
             )
             print(f"{name:>26} {row['dt']:>6} {cells}{grid}")
     # summary: goals and the step Newmark needs for our error
     print(
         "    ours/grid: ours against the reference read at the same step times (integration error);"
-        " ref@grid: the reference read at the step times against its continuous peaks (sampling)"
+        " ref@grid: the reference read at the step times against its continuous peaks (sampling);"
+        " in-step: our peaks also over the trajectory inside every step (peaks(within_steps=True))"
     )
     print(
         "\n[2] summary: our error at dt = 0.01 (goal <= 2 %) and 0.005 (goal <= 1 %); the largest"
@@ -458,6 +463,8 @@ def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> 
             "ours_error_at_0.005": e005,
             "goal_2pct_at_0.01": e01 <= 0.02,
             "goal_1pct_at_0.005": e005 <= 0.01,
+            "ours_in_step_error_at_0.01": by_dt[0.01]["ours_in_step"]["error"],
+            "ours_in_step_error_at_0.005": by_dt[0.005]["ours_in_step"]["error"],
             "ours_wall_s_at_0.01": by_dt[0.01]["ours"]["wall_s"],
             "dt_needed": {},
         }
@@ -481,6 +488,11 @@ def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> 
             print(f"{first if target_name == 'ours@0.01' else '':>51} {label:>12} " + " ".join(
                 f"{c:>20}" for c in cells))  # fmt: skip
         out["summary"].append(summ)
+    print("    peaks over the steps' own trajectory too (in-step): error at dt = 0.01 / 0.005 [%]")
+    for summ in out["summary"]:
+        name = summ["case"].split("/")[0] + "/" + summ["case"].split("/")[1]
+        print(f"{name:>26} {100 * summ['ours_in_step_error_at_0.01']:>11.3f} "
+              f"{100 * summ['ours_in_step_error_at_0.005']:>12.3f}")  # fmt: skip
     return out
 
 

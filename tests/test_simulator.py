@@ -108,3 +108,45 @@ def test_non_classical_damping_uses_full_path():
     with pytest.raises(ValueError, match="classical"):
         fpb_env.Stepper(model, 0.01, linear="modal")
     assert fpb_env.Stepper(paper_bridge("isolated"), 0.01).linear == "modal"
+
+
+def _coarse_record(seed: int = 3) -> GroundMotion:
+    """A random record sampled at 0.02 s: piecewise linear on that grid."""
+    from fpb_env.synthetic import kanai_tajimi
+
+    return kanai_tajimi(np.random.default_rng(seed), 0.3, 6.0, 0.02)
+
+
+def test_in_step_states_are_the_exact_trajectory():
+    # A linear bridge under a load linear within each 0.02 s step: the in-step states at the
+    # half step are the states of the same simulation at dt = 0.01 (which sees the same
+    # piecewise-linear record), so peaks(within_steps=2) at 0.02 are the peaks at 0.01.
+    gm = _coarse_record()
+    coarse = simulate(paper_bridge("conventional"), gm, dt=0.02)
+    fine = simulate(paper_bridge("conventional"), gm, dt=0.01)
+    (mid,) = list(coarse._in_step_displacements(2))
+    scale = np.abs(fine.displacement).max()
+    np.testing.assert_allclose(mid, fine.displacement[1::2][: mid.shape[0]], rtol=0, atol=1e-9 * scale)
+    pk, ref = coarse.peaks(within_steps=2), fine.peaks()
+    for key in ref:
+        assert pk[key] == pytest.approx(ref[key], rel=1e-8, abs=1e-12), key
+
+
+@pytest.mark.parametrize("config", ["isolated", "hinged"])
+def test_in_step_peaks_bound_and_approach_the_fine_step(config):
+    gm = _coarse_record(5)
+    coarse = simulate(paper_bridge(config), gm, dt=0.02)
+    ref = simulate(paper_bridge(config), gm, dt=0.001).peaks()
+    grid, inside = coarse.peaks(), coarse.peaks(within_steps=True)
+    assert inside.keys() == grid.keys()
+    assert all(inside[k] >= grid[k] for k in grid)
+    keys = [k for k in ref if ref[k] > 0 and k[0] in "VMD"]
+    err = lambda pk: sum(abs(pk[k] / ref[k] - 1) for k in keys)  # noqa: E731
+    assert err(inside) < err(grid)  # peaks between the steps are no longer cut to a step time
+
+
+@pytest.mark.parametrize("bad", [1, 0, -3, 2.5, "yes", None])
+def test_in_step_peaks_reject_bad_counts(bad):
+    res = simulate(paper_bridge("isolated"), _coarse_record(), dt=0.02)
+    with pytest.raises(ValueError, match="within_steps"):
+        res.peaks(within_steps=bad)
