@@ -357,9 +357,10 @@ class FPBBridgeVectorEnv(VectorEnv):
             vals[:, ~report] = 0.0
             masks = np.repeat(report[None, :], len(INFO_KEYS), axis=0)
         info: dict[str, Any] = {}
-        for r, (key, mkey) in enumerate(zip(INFO_KEYS, _MASK_KEYS, strict=True)):
-            info[key] = vals[r]
-            info[mkey] = masks[r]
+        # iterating the 2-D arrays yields their rows (views) in C, faster than indexing
+        for key, mkey, row, mrow in zip(INFO_KEYS, _MASK_KEYS, vals, masks, strict=True):
+            info[key] = row
+            info[mkey] = mrow
         return info
 
     # --- Gymnasium API --------------------------------------------------------------------
