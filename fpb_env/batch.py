@@ -11,12 +11,11 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ._linalg import mul
 from .kernel import CHUNK_STRIDE, run_batch, work_arrays
-from .simulator import Stepper
+from .simulator import StateAccess, Stepper
 
 
-class BatchStepper:
+class BatchStepper(StateAccess):
     """Exact constant-step integrator of ``n_bridges`` copies of one bridge.
 
     Parameters
@@ -38,6 +37,7 @@ class BatchStepper:
         self.model = self.single.model
         self.dt = self.single.dt
         self.n_bridges = int(n_bridges)
+        self._phys_map = self.single._to_phys  # z, f, status, v: (N, ...) copies (StateAccess)
         # one set of work rows per chunk of bridges (at most one chunk per numba thread)
         self._rows = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE
         self._work = work_arrays(self.model.n_friction, 2 * self.model.n_dof, self._rows)
@@ -85,23 +85,3 @@ class BatchStepper:
                   self._v, ag, capacity, self.iterations, self._lu, self._piv, self._mask,
                   self._cache_m, n_chunks, self._hist, self._work)  # fmt: skip
 
-    @property
-    def z(self) -> np.ndarray:
-        """Physical states ``[q; q_dot]`` of all bridges, (N, 2 n_dof) [m, m/s]."""
-        T = self.single._to_phys
-        return self._z.copy() if T is None else mul(self._z, T.T)
-
-    @property
-    def f(self) -> np.ndarray:
-        """Friction forces (N, n_friction) [N] (a copy)."""
-        return self._f.copy()
-
-    @property
-    def status(self) -> np.ndarray:
-        """Status (N, n_friction): 0 stuck, +-1 sliding (a copy)."""
-        return self._status.copy()
-
-    @property
-    def v(self) -> np.ndarray:
-        """Sliding velocities (N, n_friction) [m/s] (a copy)."""
-        return self._v.copy()

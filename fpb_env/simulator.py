@@ -53,7 +53,42 @@ def check_time_step(model: StructuralModel, dt: float) -> None:
         )
 
 
-class Stepper:
+class StateAccess:
+    """The current state of a stepper as copies: ``z`` physical ``[q; q_dot]`` [m, m/s] (from
+    the stepper's own, possibly modal, ``_z`` by ``_phys_map``), friction forces ``f`` [N],
+    ``status`` (0 stuck, +-1 sliding) and sliding velocities ``v`` [m/s]; one row per bridge for
+    ``BatchStepper``."""
+
+    _phys_map: np.ndarray | None
+
+    @property
+    def z(self) -> np.ndarray:
+        """Current physical state ``[q; q_dot]`` [m, m/s] (a copy)."""
+        T = self._phys_map
+        if T is None:
+            return self._z.copy()
+        zm = np.atleast_2d(self._z)
+        out = np.empty((zm.shape[0], T.shape[0]))
+        _mul(np.ascontiguousarray(zm), np.ascontiguousarray(T.T), out)
+        return out.reshape(self._z.shape)
+
+    @property
+    def f(self) -> np.ndarray:
+        """Current friction forces [N] (a copy)."""
+        return self._f.copy()
+
+    @property
+    def status(self) -> np.ndarray:
+        """Current status, 0 stuck or +-1 sliding (a copy)."""
+        return self._status.copy()
+
+    @property
+    def v(self) -> np.ndarray:
+        """Current sliding velocities [m/s] (a copy)."""
+        return self._v.copy()
+
+
+class Stepper(StateAccess):
     """Exact constant-step integrator of one bridge (eq. 15 with the shear balance).
 
     Parameters
@@ -116,6 +151,7 @@ class Stepper:
             Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
             diag = [np.zeros(n)] * 4
         self.discrete = d
+        self._phys_map = self._to_phys
         c = np.ascontiguousarray
         D = Cv @ d.B1
         self._mats = (
@@ -152,26 +188,6 @@ class Stepper:
             _mul(self._Zk[:m], self._to_phys.T, self._Zp[:m])
             self._rows = 0
         return self._Zp
-
-    @property
-    def z(self) -> np.ndarray:
-        """Current physical state ``[q; q_dot]`` [m, m/s] (a copy)."""
-        return self._z.copy() if self._to_phys is None else self._to_phys @ self._z
-
-    @property
-    def f(self) -> np.ndarray:
-        """Current friction forces [N] (a copy)."""
-        return self._f.copy()
-
-    @property
-    def status(self) -> np.ndarray:
-        """Current status, 0 stuck or +-1 sliding (a copy)."""
-        return self._status.copy()
-
-    @property
-    def v(self) -> np.ndarray:
-        """Current sliding velocities [m/s] (a copy)."""
-        return self._v.copy()
 
     def reset(self, ag0: float = 0.0, z0: np.ndarray | None = None) -> None:
         """Back to t = 0 with ground acceleration ``ag0`` [m/s^2], at rest or in state ``z0``
