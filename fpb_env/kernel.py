@@ -13,6 +13,11 @@ Storage (``Stepper._mats``): ``B0`` and ``B1`` are passed transposed, ``(q, 2n)`
 products are contiguous sweeps; ``Cv`` only by its velocity columns, ``(q, n)`` (``v = B' q_dot``
 never reads a displacement).
 
+A step that starts with every element stuck first tries to end so: ``f = K z_hat`` with
+``K = -D^-1 Cv`` (``Stepper``: ``v = v_hat + D f = 0``), accepted when every ``|f_i|`` is within
+its capacity (the test of ``solve_box``); otherwise the active-set solve runs as usual. ``K`` is
+empty (no fast path) when ``D`` is ill-conditioned.
+
 With the velocity-dependent law the capacities of the sliding elements solve
 ``cap = c W mu(|v(cap)|)``; each update is a Newton step on it with the element's own slope
 (``d|v_i|/d cap_i = -D_ii``), which needs about half the solves of plain substitution.
@@ -108,7 +113,7 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
                         # plain substitution cap <- g converges only by the factor rho (~0.1).
                         e = np.exp(-rate[i] * abs(v[i]))
                         g = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * e)
-                        rho = c[i] * W[i] * (mu_max[i] - mu_min[i]) * rate[i] * e * D[i, i]
+                        rho = c[i] * W[i] * (mu_max[i] - mu_min[i]) * rate[i] * e * max(D[i, i], 0.0)
                         cnew = (g + rho * cap[i]) / (1.0 + rho)
                         change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
                         cap[i] = cnew
