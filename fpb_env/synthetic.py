@@ -154,11 +154,29 @@ def _ground_filter(wg: float, zg: float, wf: float, zf: float, dt: float) -> tup
     return bd, ad
 
 
+@functools.lru_cache(maxsize=32)
+def _end_weights(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``_end_velocity_displacement`` as two dot products: end velocity ``dt (wv . a)`` and end
+    displacement ``dt^2 (wd . a)`` (trapezoid velocity, then the exact integral of the
+    piecewise-linear acceleration, summed in closed form); cached, read-only."""
+    i = np.arange(n, dtype=float)
+    wv = np.ones(n)
+    wv[[0, -1]] = 0.5
+    first = np.where(i <= n - 3, n - 2 - i, 0.0)  # a_j in sum_k v_k, j = 0 ... n - 3
+    second = np.where((i >= 1) & (i <= n - 2), n - 1 - i, 0.0)  # a_{j+1} in it
+    wd = 0.5 * (first + second) + np.where(i <= n - 2, 1.0 / 3.0, 0.0) + np.where(i >= 1, 1.0 / 6.0, 0.0)
+    wv.flags.writeable = wd.flags.writeable = False
+    return wv, wd
+
+
 def _baseline_correct(a: np.ndarray, basis: tuple, m: np.ndarray, dt: float) -> np.ndarray:
     """Subtract ``c1 e(t) + c2 e(t) t/T`` so that the end velocity and displacement are zero."""
-    rhs = np.array(_end_velocity_displacement(a, dt))
-    c = np.linalg.solve(m, rhs)
-    return a - c[0] * basis[0] - c[1] * basis[1]
+    wv, wd = _end_weights(a.size)
+    r0, r1 = dt * float(wv @ a), dt * dt * float(wd @ a)
+    det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]  # the 2 x 2 system m c = r by Cramer's rule
+    c0 = (r0 * m[1, 1] - m[0, 1] * r1) / det
+    c1 = (m[0, 0] * r1 - m[1, 0] * r0) / det
+    return a - c0 * basis[0] - c1 * basis[1]
 
 
 def kanai_tajimi(

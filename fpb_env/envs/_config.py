@@ -323,16 +323,14 @@ def initial_obs(lin: np.ndarray, okind: np.ndarray, oidx: np.ndarray, oscale: np
                 a_prev: np.ndarray, ag0: float, out: np.ndarray) -> np.ndarray:  # fmt: skip
     """The observation at rest at t = 0 (z = 0, f = 0, all stuck), by the same program, into
     the float32 array ``out`` (no noise)."""
-    y = lin[:, -1] * ag0
-    values = {_K_VEL: 0.0, _K_RATIO: 0.0, _K_STUCK: 1.0, _K_FORCE: 0.0, _K_AG: ag0}
-    for i, (kind, j) in enumerate(zip(okind.tolist(), oidx.tolist(), strict=True)):
-        if kind == _K_LIN:
-            val = y[j]
-        elif kind == _K_ACT:
-            val = a_prev[j]
-        else:
-            val = values[kind]
-        out[i] = val * oscale[i]
+    # vectorised (a reset per episode of every sub-env): entry by entry the same products
+    val = np.where(okind == _K_STUCK, 1.0, 0.0)
+    val[okind == _K_AG] = ag0
+    lin_rows = okind == _K_LIN
+    val[lin_rows] = lin[oidx[lin_rows], -1] * ag0
+    act = okind == _K_ACT
+    val[act] = a_prev[oidx[act]]
+    out[:] = val * oscale
     return out
 
 
