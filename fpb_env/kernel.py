@@ -28,14 +28,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .shear_balance import EXACT, MU_ITERS, MU_TOL, _capacity, _paper_step, solve_box
+from .shear_balance import EXACT, MU_ITERS, MU_TOL, _paper_step, solve_box
 
 FULL, MODAL = 0, 1
 
 
-# solve_box and _capacity inlined into the core (the same source)
+# solve_box inlined into the core (the same source)
 _solve_box_i = njit(inline="always")(solve_box.py_func)
-_capacity_i = njit(inline="always")(_capacity.py_func)
 
 
 @njit(inline="always")

@@ -13,7 +13,7 @@ for the shared arrays' counters). So ``_chunk``, the step of a chunk of bridges,
 without reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the
 caller), and what it calls is inlined into it (``inline="always"``: ``_one``, the step of one
 bridge, ``_steps``, ``_measure`` and, from their own Python source, ``_kernels._prepare``,
-``shear_balance.solve_box`` and ``_capacity``), their arguments grouped in tuples (CPython
+``shear_balance.solve_box``), their arguments grouped in tuples (CPython
 passes a call of more than 30 arguments as ``*args``, which numba cannot inline). ``_chunk``
 itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it does. A call
 passes the tuples by value (about 100 ns), hence one call per chunk, not per bridge: 1.3x
