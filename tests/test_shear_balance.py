@@ -96,3 +96,30 @@ def test_mokha_capacity_follows_velocity():
     v = np.abs(res.sliding_velocity[sl, 0])
     mu = 0.10 - 0.028 * np.exp(-20.0 * v)
     np.testing.assert_allclose(np.abs(res.friction_force[sl, 0]), mu * 9.81, rtol=1e-8)
+
+
+@pytest.mark.parametrize("config", ["isolated", "hinged", "device"])
+def test_all_stuck_fast_path_equals_the_active_set_solve(config, kobe):
+    # The kernel's fast path (a step that starts all stuck tries f = K z_hat, K = -D^-1 Cv)
+    # gives the active-set solution: the same run with K emptied (no fast path) agrees.
+    from fpb_env import Stepper, paper_bridge
+    from fpb_env.simulator import _stick_gain
+
+    n = 3000
+    ag = np.ascontiguousarray(kobe.sample(np.arange(1, n + 1) * 0.005))
+    runs = []
+    for fast in (True, False):
+        st = Stepper(paper_bridge(config), 0.005, max_block=n)
+        if not fast:
+            mats = list(st._mats)
+            mats[12] = np.zeros((0, mats[12].shape[1]))  # K
+            st._mats = tuple(mats)
+        st.reset(0.0)
+        st.advance(ag, np.ones((n, st.model.n_friction)))
+        runs.append((st.Z[:n].copy(), st.F[:n].copy(), st.S[:n].copy(), st.iters[:n].copy()))
+    (Z1, F1, S1, it1), (Z0, F0, S0, it0) = runs
+    np.testing.assert_array_equal(S1, S0)
+    np.testing.assert_allclose(Z1, Z0, rtol=0, atol=1e-9 * np.abs(Z0).max())
+    np.testing.assert_allclose(F1, F0, rtol=0, atol=1e-9 * np.abs(F0).max())
+    assert (S1 == 0).all(axis=1).any()  # the fast path was taken
+    assert _stick_gain(np.zeros((2, 2)), np.ones((2, 3))).shape == (0, 3)  # singular D: none
