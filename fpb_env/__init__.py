@@ -6,6 +6,7 @@ shear-balance stick/slip solution at a constant step. SI units throughout.
 
 from __future__ import annotations
 
+from . import _cache_guard  # noqa: F401  (first: drops numba caches older than the sources)
 from .assembly import FrictionElement, StructuralModel, assemble
 from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
 from .friction import CoulombFriction, MokhaFriction

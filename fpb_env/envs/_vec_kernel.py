@@ -24,9 +24,9 @@ over the chunks), so each thread has its own work arrays, which stay in cache; t
 Both functions are cached. ``shear_balance._paper_step`` allocates and sets ``_nrt=True``
 itself: a callee inherits ``_nrt=False`` from its caller otherwise.
 
-Numba's cache keys a function by its own file only: after editing ``kernel.py``,
-``shear_balance.py`` or ``_kernels.py``, clear ``__pycache__/*.nbi`` (an installed release
-has fresh files).
+Numba's cache keys a function by its own file only, and these inline code from
+``kernel.py``, ``shear_balance.py`` and ``_kernels.py``: ``fpb_env._cache_guard`` drops the
+package's cache files on import when any compiled source changed.
 
 Units: SI (forces N, displacements m, ag m/s^2); see ``_kernels._post`` for ``out``.
 """

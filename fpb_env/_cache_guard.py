@@ -1,0 +1,74 @@
+"""Keep numba's on-disk cache consistent with the package's compiled sources.
+
+Numba keys a cached function by its own source file only (its modification time and size). The
+compiled cores here inline functions from other files: ``kernel._steps`` inlines
+``shear_balance.solve_box``, the vector env's ``_vec_kernel._chunk`` inlines ``kernel._steps`` and
+``envs._kernels._measure``. After an edit of one of those files (an editable install, a
+``git pull``) numba would load a stale compiled copy of the others: wrong results, or a crash
+when an argument layout changed. ``invalidate_stale_caches`` runs once on ``import fpb_env``,
+before anything compiles: it hashes the compiled sources and, when the hash differs from the one
+stored beside the cache, deletes the package's cache files (``*.nbi``, ``*.nbc``) so that
+numba compiles afresh. A fresh install has fresh files and pays nothing but the hash (well under
+a millisecond).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+#: the files with cached numba functions, and what they inline from each other
+COMPILED = ("_linalg.py", "shear_balance.py", "kernel.py", "newmark.py", "envs/_kernels.py",
+            "envs/_vec_kernel.py")  # fmt: skip
+STAMP = "fpb_env_numba_sources.sha256"
+
+
+def sources_hash(package: Path = PACKAGE) -> str:
+    """SHA-256 over the compiled sources (name and content of each)."""
+    h = hashlib.sha256()
+    for rel in COMPILED:
+        path = package / rel
+        h.update(rel.encode())
+        h.update(path.read_bytes() if path.exists() else b"")
+    return h.hexdigest()
+
+
+def cache_dirs(package: Path = PACKAGE) -> list[Path]:
+    """Where numba keeps the package's cache: ``__pycache__`` beside the sources, or the mirror
+    of the source tree under ``NUMBA_CACHE_DIR`` when that is set."""
+    dirs = {package / "__pycache__", package / "envs" / "__pycache__"}
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if root:
+        for sub in (package, package / "envs"):
+            dirs.add(Path(root) / sub.relative_to(sub.anchor))
+    return sorted(dirs)
+
+
+def invalidate_stale_caches(package: Path = PACKAGE) -> bool:
+    """Delete the package's numba cache files if the compiled sources changed since they were
+    written; returns True if it deleted any. Never raises (a read-only install is left as it
+    is: numba then uses its user cache, which a reinstall renews)."""
+    try:
+        digest = sources_hash(package)
+        removed = False
+        for d in cache_dirs(package):
+            stamp = d / STAMP
+            if not d.is_dir():  # nothing cached yet: what numba writes now matches these sources
+                if d.parent.is_dir() and os.access(d.parent, os.W_OK):
+                    d.mkdir(exist_ok=True)
+                    stamp.write_text(digest + "\n")
+                continue
+            if stamp.exists() and stamp.read_text().strip() == digest:
+                continue
+            for f in list(d.glob("*.nbi")) + list(d.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+                removed = True
+            stamp.write_text(digest + "\n")
+        return removed
+    except OSError:
+        return False
+
+
+invalidate_stale_caches()  # on import (``fpb_env/__init__`` imports this module first)
