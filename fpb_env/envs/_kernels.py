@@ -80,6 +80,33 @@ def _record(Zs, Fs, Vs, Ss, its, cap, off, X, S, It):  # pragma: no cover
 
 
 @njit(inline="always")
+def _rows4(M4, z, off, n, sel, dst):  # pragma: no cover
+    """``dst[sel[i]] = sum_j M[i, j] z[off + j]`` with ``M`` in blocks of four rows (``M4[b, j, r]``
+    is row ``4 b + r``; padding past ``sel.size``): four independent sums in registers, each in
+    ascending j from 0.0."""
+    m = sel.size
+    for blk in range(M4.shape[0]):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        a3 = 0.0
+        for j in range(n):
+            zj = z[off + j]
+            a0 += M4[blk, j, 0] * zj
+            a1 += M4[blk, j, 1] * zj
+            a2 += M4[blk, j, 2] * zj
+            a3 += M4[blk, j, 3] * zj
+        r = 4 * blk
+        dst[sel[r]] = a0
+        if r + 1 < m:
+            dst[sel[r + 1]] = a1
+        if r + 2 < m:
+            dst[sel[r + 2]] = a2
+        if r + 3 < m:
+            dst[sel[r + 3]] = a3
+
+
+@njit(inline="always")
 def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):  # pragma: no cover
     """Observation, reward terms and running peaks of one control step (see ``_post``), from
     the stepper's own states ``zk`` (modal, or physical when ``convert`` is False).
@@ -89,8 +116,8 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     independent sums, not one latency-bound chain per row; each still adds its products in
     ascending column order from 0.0). The last substep: the physical entries that
     ``lin`` reads, displacements ``dsel`` and velocities ``vsel``, into ``Zs[last]`` from the
-    blocks ``Td = T[dsel, :n].T`` and ``Tv = T[vsel, n:].T`` of the map ``T`` (the same sweeps,
-    accumulated in ``y[n_pr + n_lin:]``), then ``lin`` over its nonzeros (CSR). ``prog`` is
+    rows ``T[dsel, :n]`` and ``T[vsel, n:]`` of the map ``T`` (``Td``, ``Tv``: blocks of four rows,
+    the same sums), then ``lin`` over its nonzeros (CSR). ``prog`` is
     ``measure_program``'s tuple; the single env and the vector env both run this function.
     """
     (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
@@ -100,7 +127,6 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     n = n2 // 2
     n_piers, n_ar, dev = ip[0], ip[1], ip[2]
     n_lin = lptr.size - 1
-    ya = n_pr + n_lin + 3  # y[ya:] accumulates the converted entries (3: Om4's padding rows)
     shear = 0.0
     disp = 0.0
     fdev = 0.0
@@ -118,7 +144,7 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
                 a1 += Om4[blk, j, 1] * zj
                 a2 += Om4[blk, j, 2] * zj
                 a3 += Om4[blk, j, 3] * zj
-            y[4 * blk] = a0  # rows past n_pr (padding) land in y[n_pr:], overwritten below
+            y[4 * blk] = a0  # rows past n_pr (padding, at most 3) land in y[n_pr:], overwritten below
             y[4 * blk + 1] = a1
             y[4 * blk + 2] = a2
             y[4 * blk + 3] = a3
@@ -147,21 +173,8 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     last = sub - 1
     Z = Zs if convert else zk
     if convert:
-        nd = dsel.size
-        nv = vsel.size
-        for ii in range(nd + nv):
-            y[ya + ii] = 0.0
-        for j in range(n):
-            zd = zk[last, j]
-            zv = zk[last, n + j]
-            for ii in range(nd):
-                y[ya + ii] += Td[j, ii] * zd
-            for ii in range(nv):
-                y[ya + nd + ii] += Tv[j, ii] * zv
-        for ii in range(nd):
-            Zs[last, dsel[ii]] = y[ya + ii]
-        for ii in range(nv):
-            Zs[last, vsel[ii]] = y[ya + nd + ii]
+        _rows4(Td, zk[last], 0, n, dsel, Zs[last])
+        _rows4(Tv, zk[last], n, n, vsel, Zs[last])
     for i in range(n_lin):
         acc = lag[i] * ag[off + sub]
         for p in range(lptr[i], lptr[i + 1]):
@@ -251,20 +264,26 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscal
     n_pr = O.shape[0]
     Omt = np.zeros((n, n_pr))
     _mul(np.ascontiguousarray(T[:n, :n].T), np.ascontiguousarray(O.T), Omt)  # (O T[:n, :n])'
-    Om4 = np.zeros(((n_pr + 3) // 4, n, 4))
-    for i in range(n_pr):
-        Om4[i // 4, :, i % 4] = Omt[:, i]
+    Om4 = _blocks4(Omt.T)
     L = np.ascontiguousarray(lin[:, : n2 + q])
     lptr, lcol, lval = _csr(L)
     dsel = np.unique(lcol[lcol < n]).astype(np.int64)
     vsel = np.unique(lcol[(lcol >= n) & (lcol < n2)]).astype(np.int64)
-    Td = np.ascontiguousarray(T[dsel, :n].T)
-    Tv = np.ascontiguousarray(T[vsel, n:].T)
+    Td = _blocks4(T[dsel, :n])
+    Tv = _blocks4(T[vsel, n:])
     return (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval,
             np.ascontiguousarray(lin[:, n2 + q]), law, ip, fp, okind, oidx, oscale)  # fmt: skip
+
+
+def _blocks4(M: np.ndarray) -> np.ndarray:
+    """``M`` (rows, n) in blocks of four rows, ``(ceil(rows / 4), n, 4)``, zero padded."""
+    out = np.zeros(((M.shape[0] + 3) // 4, M.shape[1], 4))
+    for i in range(M.shape[0]):
+        out[i // 4, :, i % 4] = M[i]
+    return out
 
 
 def measure_work_size(n_out_rows: int, n_lin: int, n_dof: int) -> int:
     """Entries of ``_measure``'s work vector ``y`` for ``prow.size`` output rows, ``lin.shape[0]``
     observed rows and ``n_dof`` DOFs."""
-    return n_out_rows + n_lin + 3 + 2 * n_dof
+    return n_out_rows + max(n_lin, 3)
