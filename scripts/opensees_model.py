@@ -249,30 +249,9 @@ def opensees_run(
         "ar": tmp / "ar.out",
         "sl": tmp / "sl.out",
     }
-    ops.recorder(
-        "Node",
-        "-file",
-        str(rec["db"]),
-        "-precision",
-        12,
-        "-node",
-        *[2 + i for i in range(n_p)],
-        "-dof",
-        1,
-        "disp",
-    )
-    ops.recorder(
-        "Node",
-        "-file",
-        str(rec["dp"]),
-        "-precision",
-        12,
-        "-node",
-        *[21 + i for i in range(n_p)],
-        "-dof",
-        1,
-        "disp",
-    )
+    for key, first in (("db", 2), ("dp", 21)):  # deck nodes over the piers, pier tops: ux
+        ops.recorder("Node", "-file", str(rec[key]), "-precision", 12, "-node",
+                     *[first + i for i in range(n_p)], "-dof", 1, "disp")  # fmt: skip
     ops.recorder(
         "Element",
         "-file",

@@ -120,8 +120,9 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     the same sums), then ``lin`` over its nonzeros (CSR). ``prog`` is
     ``measure_program``'s tuple; the single env and the vector env both run this function.
     """
-    (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
+    (convert, Om4, orow, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
      oscale) = prog  # fmt: skip
+    n_pr = orow.size
     sub = cap.shape[0]
     n2 = zk.shape[1]
     n = n2 // 2
@@ -133,21 +134,7 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     fab = 0.0
     slide = 0.0
     for k in range(sub):
-        for blk in range(Om4.shape[0]):
-            a0 = 0.0
-            a1 = 0.0
-            a2 = 0.0
-            a3 = 0.0
-            for j in range(n):
-                zj = zk[k, j]
-                a0 += Om4[blk, j, 0] * zj
-                a1 += Om4[blk, j, 1] * zj
-                a2 += Om4[blk, j, 2] * zj
-                a3 += Om4[blk, j, 3] * zj
-            y[4 * blk] = a0  # rows past n_pr (padding, at most 3) land in y[n_pr:], overwritten below
-            y[4 * blk + 1] = a1
-            y[4 * blk + 2] = a2
-            y[4 * blk + 3] = a3
+        _rows4(Om4, zk[k], 0, n, orow, y)
         for i in range(n_piers):
             vp = abs(y[i])
             mp = abs(y[n_piers + i])
@@ -251,10 +238,10 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscal
     """The program ``prog`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
     its map ``T = kron(I2, Phi)``, else None), ``Om4`` (the rows ``outputs[prow]`` in the
     stepper's coordinates, in blocks of four rows: ``Om4[b, j, r]`` is row ``4 b + r``, column
-    ``j``; zero padding) and their number ``n_pr``, the physical entries ``lin`` reads (``dsel``,
-    ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``, ``lin`` in CSR form with its
-    ground-acceleration column ``lag``, then ``law, ip, fp, okind, oidx, oscale``. ``_measure``'s
-    ``y`` needs ``measure_work_size`` entries."""
+    ``j``; zero padding) with the entries ``orow = 0 ... n_pr - 1`` of ``y`` they fill, the
+    physical entries ``lin`` reads (``dsel``, ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``,
+    ``lin`` in CSR form with its ground-acceleration column ``lag``, then ``law, ip, fp, okind,
+    oidx, oscale``. ``_measure``'s ``y`` needs ``measure_work_size`` entries."""
     n, n2 = n_dof, 2 * n_dof
     convert = to_phys is not None
     T = np.eye(n2) if to_phys is None else np.asarray(to_phys, dtype=float)
@@ -271,7 +258,7 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscal
     vsel = np.unique(lcol[(lcol >= n) & (lcol < n2)]).astype(np.int64)
     Td = _blocks4(T[dsel, :n])
     Tv = _blocks4(T[vsel, n:])
-    return (convert, Om4, n_pr, dsel, vsel, Td, Tv, lptr, lcol, lval,
+    return (convert, Om4, np.arange(n_pr), dsel, vsel, Td, Tv, lptr, lcol, lval,
             np.ascontiguousarray(lin[:, n2 + q]), law, ip, fp, okind, oidx, oscale)  # fmt: skip
 
 
@@ -286,4 +273,4 @@ def _blocks4(M: np.ndarray) -> np.ndarray:
 def measure_work_size(n_out_rows: int, n_lin: int, n_dof: int) -> int:
     """Entries of ``_measure``'s work vector ``y`` for ``prow.size`` output rows, ``lin.shape[0]``
     observed rows and ``n_dof`` DOFs."""
-    return n_out_rows + max(n_lin, 3)
+    return n_out_rows + n_lin
