@@ -29,7 +29,20 @@ from .base import Controller
 CONSTANT_LEVELS = (0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
 
 
-class ConstantLevel(Controller):
+class _Constant(Controller):
+    """One level held constant on the channel ``drives[0]`` (subclasses name the channel)."""
+
+    def __init__(self, env: Any = None, level: float = 0.0, **layout: Any) -> None:
+        if not 0.0 <= float(level) <= 1.0:
+            raise ValueError(f"level must be in [0, 1], got {level!r}")
+        self.params = {"level": float(level)}
+        super().__init__(env, **layout)
+
+    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        return {self.drives[0]: np.full(obs.shape[0], self.params["level"])}
+
+
+class ConstantLevel(_Constant):
     """A passive device: the level held constant.
 
     Parameters
@@ -42,17 +55,8 @@ class ConstantLevel(Controller):
 
     drives = ("device",)
 
-    def __init__(self, env: Any = None, level: float = 0.0, **layout: Any) -> None:
-        if not 0.0 <= float(level) <= 1.0:
-            raise ValueError(f"level must be in [0, 1], got {level!r}")
-        self.params = {"level": float(level)}
-        super().__init__(env, **layout)
 
-    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        return {"device": np.full(obs.shape[0], self.params["level"])}
-
-
-class ConstantFriction(Controller):
+class ConstantFriction(_Constant):
     """Bearing friction held at a constant normalised level of the multiplier range.
 
     Parameters
@@ -64,15 +68,6 @@ class ConstantFriction(Controller):
     """
 
     drives = ("friction",)
-
-    def __init__(self, env: Any = None, level: float = 0.0, **layout: Any) -> None:
-        if not 0.0 <= float(level) <= 1.0:
-            raise ValueError(f"level must be in [0, 1], got {level!r}")
-        self.params = {"level": float(level)}
-        super().__init__(env, **layout)
-
-    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        return {"friction": np.full(obs.shape[0], self.params["level"])}
 
 
 def isolated(env: Any = None, **layout: Any) -> ConstantLevel:

@@ -37,7 +37,7 @@ class BatchStepper(StateAccess):
         self.model = self.single.model
         self.dt = self.single.dt
         self.n_bridges = int(n_bridges)
-        self._phys_map = self.single._to_phys  # z, f, status, v: (N, ...) copies (StateAccess)
+        self._to_phys = self.single._to_phys  # z, f, status, v: (N, ...) copies (StateAccess)
         # one set of work rows per chunk of bridges (at most one chunk per numba thread)
         self._rows = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE
         self._work = work_arrays(self.model.n_friction, 2 * self.model.n_dof, self._rows)

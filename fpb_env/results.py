@@ -195,7 +195,7 @@ class SimulationResult:
             force is linear within a step).
         """
         m = _sub_intervals(within_steps)
-        Y = np.abs(mul(self.displacement, self.model.outputs.T)).max(axis=0) if self.time.size else None
+        Y = np.abs(mul(self.displacement, self.model.outputs.T)).max(axis=0)
         labels = list(self.model.output_labels)
         n = self.n_piers
         dbdp = np.array([[labels.index(f"DB{i + 1}"), labels.index(f"DP{i + 1}")] for i in range(n)], dtype=int)

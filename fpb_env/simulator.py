@@ -55,16 +55,16 @@ def check_time_step(model: StructuralModel, dt: float) -> None:
 
 class StateAccess:
     """The current state of a stepper as copies: ``z`` physical ``[q; q_dot]`` [m, m/s] (from
-    the stepper's own, possibly modal, ``_z`` by ``_phys_map``), friction forces ``f`` [N],
+    the stepper's own, possibly modal, ``_z`` by ``_to_phys``), friction forces ``f`` [N],
     ``status`` (0 stuck, +-1 sliding) and sliding velocities ``v`` [m/s]; one row per bridge for
     ``BatchStepper``."""
 
-    _phys_map: np.ndarray | None
+    _to_phys: np.ndarray | None
 
     @property
     def z(self) -> np.ndarray:
         """Current physical state ``[q; q_dot]`` [m, m/s] (a copy)."""
-        T = self._phys_map
+        T = self._to_phys
         if T is None:
             return self._z.copy()
         zm = np.atleast_2d(self._z)
@@ -151,7 +151,6 @@ class Stepper(StateAccess):
             Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
             diag = [np.zeros(n)] * 4
         self.discrete = d
-        self._phys_map = self._to_phys
         c = np.ascontiguousarray
         D = Cv @ d.B1
         self._mats = (

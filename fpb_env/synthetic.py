@@ -122,12 +122,26 @@ def _default_envelope(duration: float) -> tuple[float, float, float]:
     return t1, t2, math.log(20.0) / (duration - t2)
 
 
-def _end_velocity_displacement(a: np.ndarray, dt: float) -> tuple[float, float]:
-    """Velocity [m/s] and displacement [m] at the end, as :class:`GroundMotion` computes them."""
-    v = np.zeros_like(a)
-    np.cumsum(0.5 * dt * (a[1:] + a[:-1]), out=v[1:])
-    d_end = float(np.sum(v[:-1] * dt + dt * dt * (a[:-1] / 3.0 + a[1:] / 6.0)))
-    return float(v[-1]), d_end
+@functools.lru_cache(maxsize=32)
+def _end_weights(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """End velocity ``dt (wv . a)`` [m/s] and end displacement ``dt^2 (wd . a)`` [m] of ``n``
+    samples ``a`` as two dot products: the trapezoid velocity, then the exact integral of the
+    piecewise-linear acceleration, as :class:`GroundMotion` computes them, summed in closed
+    form; cached, read-only."""
+    i = np.arange(n, dtype=float)
+    wv = np.ones(n)
+    wv[[0, -1]] = 0.5
+    first = np.where(i <= n - 3, n - 2 - i, 0.0)  # a_j in sum_k v_k, j = 0 ... n - 3
+    second = np.where((i >= 1) & (i <= n - 2), n - 1 - i, 0.0)  # a_{j+1} in it
+    wd = 0.5 * (first + second) + np.where(i <= n - 2, 1.0 / 3.0, 0.0) + np.where(i >= 1, 1.0 / 6.0, 0.0)
+    wv.flags.writeable = wd.flags.writeable = False
+    return wv, wd
+
+
+def _end_values(a: np.ndarray, dt: float) -> tuple[float, float]:
+    """Velocity [m/s] and displacement [m] at the end of the record ``a`` (see ``_end_weights``)."""
+    wv, wd = _end_weights(a.size)
+    return dt * float(wv @ a), dt * dt * float(wd @ a)
 
 
 @functools.lru_cache(maxsize=32)
@@ -137,7 +151,7 @@ def _envelope_basis(n: int, dt: float, t1: float, t2: float, c: float) -> tuple:
     t = np.arange(n) * dt
     env = jennings_envelope(t, t1, t2, c)
     basis = (env, env * t / t[-1])
-    m = np.array([_end_velocity_displacement(b, dt) for b in basis]).T
+    m = np.array([_end_values(b, dt) for b in basis]).T
     for x in (env, basis[1], m):
         x.flags.writeable = False
     return env, basis, m
@@ -154,25 +168,9 @@ def _ground_filter(wg: float, zg: float, wf: float, zf: float, dt: float) -> tup
     return bd, ad
 
 
-@functools.lru_cache(maxsize=32)
-def _end_weights(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """``_end_velocity_displacement`` as two dot products: end velocity ``dt (wv . a)`` and end
-    displacement ``dt^2 (wd . a)`` (trapezoid velocity, then the exact integral of the
-    piecewise-linear acceleration, summed in closed form); cached, read-only."""
-    i = np.arange(n, dtype=float)
-    wv = np.ones(n)
-    wv[[0, -1]] = 0.5
-    first = np.where(i <= n - 3, n - 2 - i, 0.0)  # a_j in sum_k v_k, j = 0 ... n - 3
-    second = np.where((i >= 1) & (i <= n - 2), n - 1 - i, 0.0)  # a_{j+1} in it
-    wd = 0.5 * (first + second) + np.where(i <= n - 2, 1.0 / 3.0, 0.0) + np.where(i >= 1, 1.0 / 6.0, 0.0)
-    wv.flags.writeable = wd.flags.writeable = False
-    return wv, wd
-
-
 def _baseline_correct(a: np.ndarray, basis: tuple, m: np.ndarray, dt: float) -> np.ndarray:
     """Subtract ``c1 e(t) + c2 e(t) t/T`` so that the end velocity and displacement are zero."""
-    wv, wd = _end_weights(a.size)
-    r0, r1 = dt * float(wv @ a), dt * dt * float(wd @ a)
+    r0, r1 = _end_values(a, dt)
     det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]  # the 2 x 2 system m c = r by Cramer's rule
     c0 = (r0 * m[1, 1] - m[0, 1] * r1) / det
     c1 = (m[0, 0] * r1 - m[1, 0] * r0) / det

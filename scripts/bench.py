@@ -642,9 +642,8 @@ def bench_vector_env(sizes, quick: bool, repeat: int) -> dict:
     reset outside the timed windows (a window with an episode end includes its autoresets);
     plus, for make_vec, one whole episode of every sub-env and the step that resets them all.
     Any failure is reported as ``{"skipped": reason}``."""
-    sys.path.insert(0, str(Path(__file__).resolve().parent))
     try:
-        import bench_vec_env as bv
+        import bench_vec_env as bv  # a sibling script (its folder is on sys.path, see the imports)
     except ImportError as exc:
         return {"skipped": f"scripts/bench_vec_env.py not importable: {exc}"}
     print(f"\n[4] vector env through make_vec and the SB3 adapter, random actions, best of {repeat}")

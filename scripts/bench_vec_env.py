@@ -26,8 +26,9 @@ import os
 # Spin briefly, then sleep, between parallel regions: on a loaded machine endlessly spinning
 # OpenMP workers lose the CPU and every region waits a scheduler time slice (set before numba
 # starts its threads).
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ.update(OMP_WAIT_POLICY="PASSIVE", GOMP_SPINCOUNT="20000")  # as fpb_env._threads
+from fpb_env._threads import openmp_wait_defaults  # noqa: E402
+
+openmp_wait_defaults()
 
 import argparse  # noqa: E402
 import json  # noqa: E402

@@ -32,7 +32,11 @@ CASES = [
 
 def assert_same(a, b, path: str = "") -> None:
     """Exact equality of nested dicts / arrays / scalars, dtypes included."""
-    if isinstance(a, dict):
+    if isinstance(a, tuple):  # e.g. the (obs, info) of reset and the five results of step
+        assert isinstance(b, tuple) and len(a) == len(b), (path, a, b)
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{path}[{i}]")
+    elif isinstance(a, dict):
         assert isinstance(b, dict) and set(a) == set(b), (path, sorted(set(a) ^ set(b)))
         for key in a:
             assert_same(a[key], b[key], f"{path}/{key}")
@@ -62,24 +66,20 @@ def test_equals_sync_vector_env_of_the_single_env(mode, extra):
     vec = FPBBridgeVectorEnv(n, autoreset_mode=mode, **SHORT, **extra)
     assert vec.metadata["autoreset_mode"] == mode
     vec.parallel = True  # the threaded path (the default from PARALLEL_MIN_ENVS sub-envs)
-    for x, y in zip(ref.reset(seed=5), vec.reset(seed=5), strict=True):
-        assert_same(x, y)
+    assert_same(ref.reset(seed=5), vec.reset(seed=5))
     ends = 0
     for a in actions_for(vec, 300):
         r1, r2 = ref.step(a), vec.step(a)
-        for x, y in zip(r1, r2, strict=True):
-            assert_same(x, y)
+        assert_same(r1, r2)
         ends += int(np.sum(r1[2] | r1[3]))
     assert ends >= n  # every sub-env went through an autoreset
     # a partial reset with options, then more steps
     mask = np.array([False, True, False])
     opts = {"pga_g": 0.3, "reset_mask": mask}
-    for x, y in zip(ref.reset(seed=[None, 9, None], options=dict(opts)),
-                    vec.reset(seed=[None, 9, None], options=dict(opts)), strict=True):  # fmt: skip
-        assert_same(x, y)
+    assert_same(ref.reset(seed=[None, 9, None], options=dict(opts)),
+                vec.reset(seed=[None, 9, None], options=dict(opts)))  # fmt: skip
     for a in actions_for(vec, 20, seed=1):
-        for x, y in zip(ref.step(a), vec.step(a), strict=True):
-            assert_same(x, y)
+        assert_same(ref.step(a), vec.step(a))
 
 
 def test_many_envs_take_the_parallel_path():
@@ -88,11 +88,9 @@ def test_many_envs_take_the_parallel_path():
     ref = SyncVectorEnv([lambda: FPBBridgeEnv(**extra) for _ in range(n)])
     vec = FPBBridgeVectorEnv(n, **extra)
     assert vec.parallel
-    for x, y in zip(ref.reset(seed=2), vec.reset(seed=2), strict=True):
-        assert_same(x, y)
+    assert_same(ref.reset(seed=2), vec.reset(seed=2))
     for a in actions_for(vec, 30):  # 25 steps per episode: one autoreset
-        for x, y in zip(ref.step(a), vec.step(a), strict=True):
-            assert_same(x, y)
+        assert_same(ref.step(a), vec.step(a))
 
 
 def test_disabled_autoreset_matches_sync_and_needs_masked_resets():
@@ -100,20 +98,17 @@ def test_disabled_autoreset_matches_sync_and_needs_masked_resets():
     extra = {"synthetic_duration": 0.5, "tail_duration": 0.1, "control": "both"}
     ref = SyncVectorEnv([lambda: FPBBridgeEnv(**extra) for _ in range(n)], autoreset_mode=mode)
     vec = FPBBridgeVectorEnv(n, autoreset_mode=mode, **extra)
-    for x, y in zip(ref.reset(seed=0), vec.reset(seed=0), strict=True):
-        assert_same(x, y)
+    assert_same(ref.reset(seed=0), vec.reset(seed=0))
     resets = 0
     for a in actions_for(vec, 80):
         r1, r2 = ref.step(a), vec.step(a)
-        for x, y in zip(r1, r2, strict=True):
-            assert_same(x, y)
+        assert_same(r1, r2)
         ended = r1[2] | r1[3]
         if ended.any():
             with pytest.raises(RuntimeError, match="reset"):
                 vec.step(a)
             opts = {"reset_mask": ended}
-            for x, y in zip(ref.reset(options=dict(opts)), vec.reset(options=dict(opts)), strict=True):
-                assert_same(x, y)
+            assert_same(ref.reset(options=dict(opts)), vec.reset(options=dict(opts)))
             resets += 1
     assert resets >= 2
 
@@ -161,13 +156,11 @@ def test_max_episode_steps_truncates_as_time_limit():
         [lambda: gym.wrappers.TimeLimit(FPBBridgeEnv(**SHORT), cap) for _ in range(n)]
     )
     vec = FPBBridgeVectorEnv(n, max_episode_steps=cap, **SHORT)
-    for x, y in zip(ref.reset(seed=1), vec.reset(seed=1), strict=True):
-        assert_same(x, y)
+    assert_same(ref.reset(seed=1), vec.reset(seed=1))
     truncations = 0
     for a in actions_for(vec, 2 * cap + 3):
         r1, r2 = ref.step(a), vec.step(a)
-        for x, y in zip(r1, r2, strict=True):
-            assert_same(x, y)
+        assert_same(r1, r2)
         truncations += int(r1[3].sum())
         assert "peaks" not in r2[4]  # the cap is not the episode's end: no peaks, as TimeLimit
     assert truncations == 2 * n
@@ -296,8 +289,7 @@ def test_bad_inputs_raise_before_the_solver():
 
 # --- the SB3 adapter ----------------------------------------------------------------------
 def _same_sb3_step(r1, r2) -> None:
-    for x, y in zip(r1[:3], r2[:3], strict=True):
-        assert_same(x, y)
+    assert_same(r1[:3], r2[:3])
     for a, b in zip(r1[3], r2[3], strict=True):
         assert_same(a, b)
 

@@ -241,7 +241,7 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscal
     ``j``; zero padding) with the entries ``orow = 0 ... n_pr - 1`` of ``y`` they fill, the
     physical entries ``lin`` reads (``dsel``, ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``,
     ``lin`` in CSR form with its ground-acceleration column ``lag``, then ``law, ip, fp, okind,
-    oidx, oscale``. ``_measure``'s ``y`` needs ``measure_work_size`` entries."""
+    oidx, oscale``. ``_measure``'s ``y`` needs ``prow.size + lin.shape[0]`` entries."""
     n, n2 = n_dof, 2 * n_dof
     convert = to_phys is not None
     T = np.eye(n2) if to_phys is None else np.asarray(to_phys, dtype=float)
@@ -268,9 +268,3 @@ def _blocks4(M: np.ndarray) -> np.ndarray:
     for i in range(M.shape[0]):
         out[i // 4, :, i % 4] = M[i]
     return out
-
-
-def measure_work_size(n_out_rows: int, n_lin: int, n_dof: int) -> int:
-    """Entries of ``_measure``'s work vector ``y`` for ``prow.size`` output rows, ``lin.shape[0]``
-    observed rows and ``n_dof`` DOFs."""
-    return n_out_rows + n_lin

@@ -57,7 +57,7 @@ from ._config import (  # noqa: F401  (re-exported: the public names of this mod
     peaks_dict,
     pick_motion,
 )
-from ._kernels import _post, _prepare, measure_program, measure_work_size
+from ._kernels import _post, _prepare, measure_program
 from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
@@ -359,7 +359,7 @@ class FPBBridgeEnv(gym.Env):
         self._prog = measure_program(st._to_phys, self._outputs, self._prow, self._lin, self._law,
                                      self._ip, self._fp, self._okind, self._oidx, self._oscale,
                                      m.n_dof, m.n_friction)  # fmt: skip
-        self._y = np.zeros(measure_work_size(self._prow.size, self._lin.shape[0], m.n_dof))
+        self._y = np.zeros(self._prow.size + self._lin.shape[0])
         self._Zs = np.zeros((self.substeps, 2 * m.n_dof))
         self._cap = np.zeros((self.substeps, m.n_friction))
         self._X = np.zeros((0, 2 * m.n_dof + 3 * m.n_friction))

@@ -188,7 +188,7 @@ class FPBBridgeVectorEnv(VectorEnv):
         self._Zk, self._Zp = z((nt, sub, n2)), z((nt, sub, n2))
         self._F, self._S, self._V = z((nt, sub, q)), z((nt, sub, q), dtype=np.int8), z((nt, sub, q))
         self._its = z((nt, sub), dtype=np.int32)
-        self._y = z((nt, env._y.size))  # _kernels.measure_work_size
+        self._y = z((nt, env._y.size))
         self._wq, self._wn, self._wb = z((nt, 5, q)), z((nt, n2)), z((nt, q), dtype=np.bool_)
         self._out = z((nt, N_OUT))
         self._obs = z((N, self._n_obs), dtype=np.float32)
