@@ -11,11 +11,11 @@ paths differing only by a ``seed<k>`` part are seeds of one agent, reported as t
 seeds with min/max/std). Each tuned controller's parameters and the best constant level are
 chosen by :func:`agents.evaluation.tune` on the **training suite** (synthetic Clough-Penzien
 motions + the FEMA P695 far-field set; never a test record), cached in ``tuned.json``
-(reuse with ``--tuned FILE``). Test records: the paper's three (``fpb_env.paper.paper_records``
+(reuse with ``--tuned FILE``). Test records: the paper's three (``fpb_env.analysis.paper.paper_records``
 of a ``--records`` folder holding them: El Centro at time factor 0.5, Kobe, Mexico), the FEMA
 P695 near-field set (``--fema nearfield``) and the records of any other ``--records`` folder.
 
-Criteria: :mod:`fpb_env.metrics` (J1-J8 normalised by the conventional, ``_conv``, and by the
+Criteria: :mod:`fpb_env.analysis.metrics` (J1-J8 normalised by the conventional, ``_conv``, and by the
 isolated bridge, ``_iso``; J9 abutment force / W; J10 device dissipation / input energy) and
 the mean criterion ``score`` of :mod:`agents.evaluation`, ``(J1_iso + J3_iso + J9/J9_hinged)/3``.
 Goals, checked for the best (lowest mean score) semi-active or RL controller over all test
@@ -45,8 +45,8 @@ from typing import Any
 
 import numpy as np
 
-from fpb_env.metrics import NAMES, RAW, criteria, response_measures, summarise
-from fpb_env.paper import PAPER_RECORD_FILES, paper_records, to_jsonable
+from fpb_env.analysis.metrics import NAMES, RAW, criteria, response_measures, summarise
+from fpb_env.analysis.paper import PAPER_RECORD_FILES, paper_records, to_jsonable
 
 from . import evaluation as ev
 from .passive import CONSTANT_LEVELS, ConstantFriction, ConstantLevel, conventional_result
@@ -105,7 +105,7 @@ def specs() -> list[Spec]:
 # --- record sets ------------------------------------------------------------------------
 def training_suite(quick: bool, fema: bool = True, log=print) -> list:
     """Synthetic Clough-Penzien motions (seeds 1000+) and, unless ``quick``, the far field."""
-    from fpb_env.synthetic import kanai_tajimi
+    from fpb_env.motion.synthetic import kanai_tajimi
 
     n = 3 if quick else 8
     sites, pgas = ("firm", "soft", "rock"), np.linspace(0.2, 0.6, n)
@@ -114,7 +114,7 @@ def training_suite(quick: bool, fema: bool = True, log=print) -> list:
             for i in range(n)]  # fmt: skip
     if fema and not quick:
         try:
-            from fpb_env.suites import load_fema_p695
+            from fpb_env.motion.suites import load_fema_p695
 
             recs += list(load_fema_p695("farfield"))
         except ImportError as exc:
@@ -131,7 +131,7 @@ def test_sets(args, log=print) -> list[tuple[str, list]]:
             sets.append(("paper", list(paper_records(folder).values())))
             if not args.all_files:
                 continue
-        from fpb_env.suites import load_folder
+        from fpb_env.motion.suites import load_folder
 
         taken = {g.name for _, rs in sets for g in rs}
         extra = [g for g in load_folder(folder) if g.name not in taken
@@ -139,11 +139,11 @@ def test_sets(args, log=print) -> list[tuple[str, list]]:
         if extra:
             sets.append((f"folder:{folder.name}", extra))
     if args.fema:
-        from fpb_env.suites import load_fema_p695
+        from fpb_env.motion.suites import load_fema_p695
 
         sets.append((f"fema_{args.fema}", list(load_fema_p695(args.fema))))
     if not sets:
-        from fpb_env.synthetic import default_motion
+        from fpb_env.motion.synthetic import default_motion
 
         sets.append(("synthetic", [default_motion(s) for s in range(args.n_synthetic)]))
     return sets
@@ -529,7 +529,7 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     conv_cols = [f"{k}_conv" for k in RAW]
     md = ["# Controller comparison", "", f"Test sets: {', '.join(f'{s} ({len(r)})' for s, r in sets)}; "
-          f"seeds {args.seeds}; PGA scaling {args.pga_g}.", "", "Criteria: see `fpb_env.metrics`;"
+          f"seeds {args.seeds}; PGA scaling {args.pga_g}.", "", "Criteria: see `fpb_env.analysis.metrics`;"
           " score = (J1_iso + J3_iso + J9/J9_hinged)/3 per record, averaged.", ""]  # fmt: skip
     for s_name, sm in [("all test records", summ)] + [(s, by_set[s]) for s, _ in sets]:
         for stat in ("mean", "worst"):

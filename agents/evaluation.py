@@ -34,7 +34,7 @@ import numpy as np
 
 import fpb_env  # noqa: F401  (registers the env ids)
 from fpb_env import GroundMotion, SimulationResult
-from fpb_env.metrics import response_measures
+from fpb_env.analysis.metrics import response_measures
 
 from .passive import ConstantLevel, conventional_result
 

@@ -39,8 +39,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
 import fpb_env  # noqa: F401  (registers the env ids)
-from fpb_env.ground_motion import GroundMotion
-from fpb_env.suites import GroundMotionSuite, load_fema_p695
+from fpb_env.motion.ground_motion import GroundMotion
+from fpb_env.motion.suites import GroundMotionSuite, load_fema_p695
 
 ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"

@@ -6,16 +6,16 @@ shear-balance stick/slip solution at a constant step. SI units throughout.
 
 from __future__ import annotations
 
-from . import _cache_guard  # noqa: F401  (first: drops numba caches older than the sources)
-from .assembly import FrictionElement, StructuralModel, assemble
-from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
-from .friction import CoulombFriction, MokhaFriction
-from .ground_motion import GroundMotion
-from .modal import ModalResult, modal_analysis
-from .presets import paper_bridge
-from .results import SimulationResult
-from .simulator import Stepper, simulate
-from .state_space import ContinuousSystem, DiscreteSystem, continuous_system, discretize
+from . import _compiled  # noqa: F401  (first: its guard drops numba caches older than the sources)
+from .model.assembly import FrictionElement, StructuralModel, assemble
+from .model.bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
+from .model.friction import CoulombFriction, MokhaFriction
+from .model.modal import ModalResult, modal_analysis
+from .model.presets import paper_bridge
+from .motion.ground_motion import GroundMotion
+from .sim.results import SimulationResult
+from .sim.simulator import Stepper, simulate
+from .sim.state_space import ContinuousSystem, DiscreteSystem, continuous_system, discretize
 
 __version__ = "0.1.0"
 

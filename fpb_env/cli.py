@@ -12,15 +12,15 @@ import json
 import sys
 from pathlib import Path
 
-from .presets import CONFIGURATIONS, paper_bridge
-from .simulator import simulate
+from .model.presets import CONFIGURATIONS, paper_bridge
+from .sim.simulator import simulate
 
 
 def _motion(args):
-    from .synthetic import default_motion
+    from .motion.synthetic import default_motion
 
     if args.record:
-        from .records import load_record
+        from .motion.records import load_record
 
         gm = load_record(args.record)
     else:

@@ -3,11 +3,11 @@
 Sections (each prints a table; ``--out`` writes everything as JSON):
 
 1. Simulated steps per second of one bridge (each configuration, shear-balance method and linear
-   path, paper mesh) and bridge-steps per second of ``fpb_env.batch.BatchStepper`` for
+   path, paper mesh) and bridge-steps per second of ``fpb_env.sim.batch.BatchStepper`` for
    N = 1, 16, 256, 1024 bridges, 4 steps per call.
 2. Accuracy against cost: the peak error (max over the Table II keys of |ours/ref - 1|) against the
    independent event-driven reference (``tests/reference_event.py``) for dt = 0.02 ... 0.001 s, for
-   our exact method and for the regularised Newmark baseline (``fpb_env.newmark``) at the same dt,
+   our exact method and for the regularised Newmark baseline (``fpb_env.sim.newmark``) at the same dt,
    with the wall time of each run.
 3. OpenSees (openseespy, optional: ``pip install "openseespy>=3.7.1.2,<3.8"``) on the same
    bridge, record and dt: wall-time ratio and peak differences, plus checks of its mass matrix,
@@ -50,9 +50,9 @@ import numpy as np
 
 import fpb_env
 from fpb_env import BridgeSpec, GroundMotion, Stepper, paper_bridge, simulate
-from fpb_env.batch import BatchStepper
-from fpb_env.newmark import peaks_from_response, simulate_newmark
-from fpb_env.records import load_record
+from fpb_env.motion.records import load_record
+from fpb_env.sim.batch import BatchStepper
+from fpb_env.sim.newmark import peaks_from_response, simulate_newmark
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling scripts below
 from opensees_model import (  # noqa: E402  (section 3's OpenSees model, optional openseespy)
@@ -208,8 +208,8 @@ def bench_single(gm: GroundMotion, dt: float, repeat: int) -> list[dict]:
 
 def simulate_breakdown(spec, gm: GroundMotion, dt: float, repeat: int) -> dict:
     """Where the time of one ``simulate()`` call goes (the same steps as ``simulate``)."""
-    from fpb_env.results import SimulationResult
-    from fpb_env.simulator import capacity_schedule, check_time_step
+    from fpb_env.sim.results import SimulationResult
+    from fpb_env.sim.simulator import capacity_schedule, check_time_step
 
     parts = {"assemble": [], "check_time_step": [], "Stepper()": [], "advance": [], "results": []}
     for _ in range(max(1, repeat)):
@@ -679,7 +679,7 @@ def bench_vector_env(sizes, quick: bool, repeat: int) -> dict:
 def viaduct(n_spans: int) -> BridgeSpec:
     """An n-span viaduct with one FPB per pier (as ``tests/test_assembly.py::_viaduct``)."""
     from fpb_env import Bearing
-    from fpb_env.presets import DECK, PIER
+    from fpb_env.model.presets import DECK, PIER
 
     base = paper_bridge("isolated")
     return BridgeSpec(

@@ -27,7 +27,7 @@ KOBE = Path(__file__).resolve().parents[2] / "shared" / "records" / "kobe_1995_j
 def kobe() -> GroundMotion:
     if KOBE.exists():
         return GroundMotion(np.loadtxt(KOBE) * STANDARD_GRAVITY, 0.01, "kobe_1995_jma_ns")
-    from fpb_env.synthetic import kanai_tajimi
+    from fpb_env.motion.synthetic import kanai_tajimi
 
     return kanai_tajimi(np.random.default_rng(0), pga_g=0.83, duration=50.0, dt=0.01)
 

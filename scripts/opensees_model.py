@@ -21,7 +21,7 @@ import numpy as np
 
 import fpb_env
 from fpb_env import BridgeSpec, GroundMotion, paper_bridge, simulate
-from fpb_env.assembly import bearing_loads
+from fpb_env.model.assembly import bearing_loads
 
 OPENSEES_YIELD_DISP = 1e-5  # [m] elastic slip at breakaway of flatSliderBearing: kInit = mu_min W / u_y
 

@@ -30,8 +30,8 @@ import numpy as np
 
 import fpb_env
 from fpb_env import CoulombFriction, MokhaFriction, paper
-from fpb_env.presets import GRAVITY
-from fpb_env.synthetic import harmonic
+from fpb_env.model.presets import GRAVITY
+from fpb_env.motion.synthetic import harmonic
 
 QUICK_SECONDS = 10.0
 MU = 0.10

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from fpb_env import GroundMotion
-from fpb_env.assembly import FrictionElement, StructuralModel
+from fpb_env.model.assembly import FrictionElement, StructuralModel
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 RECORDS = SHARED / "records"

@@ -25,9 +25,9 @@ from agents import (
     isolated,
 )  # fmt: skip
 from agents.evaluation import DEVICE_ENV, FRICTION_ENV, make_env, references, run_records, tune
-from fpb_env.ground_motion import GroundMotion
-from fpb_env.metrics import response_measures
-from fpb_env.synthetic import kanai_tajimi
+from fpb_env.analysis.metrics import response_measures
+from fpb_env.motion.ground_motion import GroundMotion
+from fpb_env.motion.synthetic import kanai_tajimi
 
 DEVICE = [
     (isolated, {}), (hinged, {}), (ConstantLevel, {"level": 0.1}),
@@ -162,7 +162,7 @@ def test_hinged_abutment_force_is_the_largest():
 def test_isolated_pier_shear_far_below_conventional_on_el_centro():
     from pathlib import Path
 
-    from fpb_env.paper import paper_records
+    from fpb_env.analysis.paper import paper_records
 
     folder = Path(__file__).resolve().parents[2] / "shared" / "records"
     if not (folder / "elcentro_1940_ns.txt").exists():

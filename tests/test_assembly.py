@@ -7,8 +7,8 @@ import pytest
 
 import fpb_env
 from fpb_env import Bearing, BridgeSpec, GroundMotion, modal_analysis, paper_bridge, simulate
-from fpb_env.assembly import bearing_loads
-from fpb_env.presets import DECK, PIER
+from fpb_env.model.assembly import bearing_loads
+from fpb_env.model.presets import DECK, PIER
 
 
 @pytest.mark.parametrize("config", ["conventional", "isolated", "hinged", "device"])

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from fpb_env import Stepper, paper_bridge
-from fpb_env.batch import BatchStepper
-from fpb_env.synthetic import kanai_tajimi
+from fpb_env.motion.synthetic import kanai_tajimi
+from fpb_env.sim.batch import BatchStepper
 
 DT = 0.005
 

@@ -11,7 +11,7 @@ import pytest
 
 import fpb_env
 from fpb_env import Bearing, GroundMotion, MemberSection, MokhaFriction, paper_bridge, simulate
-from fpb_env.assembly import bearing_loads
+from fpb_env.model.assembly import bearing_loads
 
 from conftest import PAPER
 

@@ -21,8 +21,8 @@ from gymnasium.utils.env_checker import check_env
 import fpb_env
 from fpb_env import GroundMotion
 from fpb_env.envs import DiscreteLevels, FPBBridgeEnv
+from fpb_env.motion.synthetic import kanai_tajimi
 from fpb_env.registration import ENV_IDS, register_envs
-from fpb_env.synthetic import kanai_tajimi
 
 SHORT = {"synthetic_duration": 3.0, "tail_duration": 1.0}
 # Gymnasium warns about unbounded Box observation spaces; SB3 and Gymnasium accept them (see

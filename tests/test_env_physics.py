@@ -15,7 +15,7 @@ import fpb_env
 from fpb_env import GroundMotion, paper_bridge, simulate
 from fpb_env.envs import FPBBridgeEnv
 from fpb_env.envs.bridge_env import PIER_DISP_SCALE, SLIDING_SCALE
-from fpb_env.synthetic import kanai_tajimi
+from fpb_env.motion.synthetic import kanai_tajimi
 
 CHECK = ("VP1", "VP2", "MP1", "MP2", "DP1", "DP2", "DB1", "DB2", "S1", "S2")
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fpb_env.ground_motion import GroundMotion
+from fpb_env.motion.ground_motion import GroundMotion
 from fpb_env.units import STANDARD_GRAVITY as G
 
 

@@ -1,4 +1,4 @@
-"""fpb_env.metrics on closed-form histories and against the simulator's own energy balance."""
+"""fpb_env.analysis.metrics on closed-form histories and against the simulator's own energy balance."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fpb_env import paper_bridge, simulate
-from fpb_env.metrics import (
+from fpb_env.analysis.metrics import (
     energy_by_element,
     normalise,
     peak,
@@ -16,7 +16,7 @@ from fpb_env.metrics import (
     rms,
     summarise,
 )  # fmt: skip
-from fpb_env.synthetic import kanai_tajimi
+from fpb_env.motion.synthetic import kanai_tajimi
 
 
 @pytest.fixture(scope="module")

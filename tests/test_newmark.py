@@ -1,4 +1,4 @@
-"""The regularised Newmark baseline (fpb_env.newmark): second-order convergence on the linear
+"""The regularised Newmark baseline (fpb_env.sim.newmark): second-order convergence on the linear
 bridge, convergence to the exact stick/slip result with friction, and the peak bookkeeping."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import pytest
 
 import fpb_env
 from fpb_env import GroundMotion, paper_bridge, simulate
-from fpb_env.newmark import peaks_from_response, simulate_newmark
+from fpb_env.sim.newmark import peaks_from_response, simulate_newmark
 
 from conftest import paper_record
 

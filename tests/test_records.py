@@ -11,8 +11,8 @@ import time
 import numpy as np
 import pytest
 
-from fpb_env.ground_motion import GroundMotion
-from fpb_env.records import (
+from fpb_env.motion.ground_motion import GroundMotion
+from fpb_env.motion.records import (
     load_at2,
     load_record,
     load_single_column,
@@ -20,8 +20,8 @@ from fpb_env.records import (
     save_single_column,
     unit_factor,
 )
-from fpb_env.suites import GroundMotionSuite, load_fema_p695, load_folder
-from fpb_env.synthetic import default_motion
+from fpb_env.motion.suites import GroundMotionSuite, load_fema_p695, load_folder
+from fpb_env.motion.synthetic import default_motion
 from fpb_env.units import STANDARD_GRAVITY as G
 
 SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "records"

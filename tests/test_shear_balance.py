@@ -103,7 +103,7 @@ def test_all_stuck_fast_path_equals_the_active_set_solve(config, kobe):
     # The kernel's fast path (a step that starts all stuck tries f = K z_hat, K = -D^-1 Cv)
     # gives the active-set solution: the same run with K emptied (no fast path) agrees.
     from fpb_env import Stepper, paper_bridge
-    from fpb_env.simulator import _stick_gain
+    from fpb_env.sim.simulator import _stick_gain
 
     n = 3000
     ag = np.ascontiguousarray(kobe.sample(np.arange(1, n + 1) * 0.005))

@@ -112,7 +112,7 @@ def test_non_classical_damping_uses_full_path():
 
 def _coarse_record(seed: int = 3) -> GroundMotion:
     """A random record sampled at 0.02 s: piecewise linear on that grid."""
-    from fpb_env.synthetic import kanai_tajimi
+    from fpb_env.motion.synthetic import kanai_tajimi
 
     return kanai_tajimi(np.random.default_rng(seed), 0.3, 6.0, 0.02)
 

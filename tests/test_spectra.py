@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from fpb_env.ground_motion import GroundMotion
-from fpb_env.spectra import oscillator_displacement, response_spectrum
-from fpb_env.synthetic import default_motion, harmonic
+from fpb_env.motion.ground_motion import GroundMotion
+from fpb_env.motion.spectra import oscillator_displacement, response_spectrum
+from fpb_env.motion.synthetic import default_motion, harmonic
 from fpb_env.units import STANDARD_GRAVITY as G
 
 SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "records"
@@ -82,7 +82,7 @@ def test_validation():
 
 @pytest.mark.skipif(not (SHARED / "kobe_1995_jma_ns.txt").is_file(), reason="no shared records")
 def test_kobe_psa_at_half_second():
-    from fpb_env.records import load_single_column
+    from fpb_env.motion.records import load_single_column
 
     gm = load_single_column(SHARED / "kobe_1995_jma_ns.txt")
     rs = response_spectrum(gm, [0.5])

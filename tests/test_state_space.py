@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 
 import fpb_env
 from fpb_env import continuous_system, discretize, paper_bridge
-from fpb_env.state_space import paper_closed_form
+from fpb_env.sim.state_space import paper_closed_form
 
 from conftest import sdof_fpb
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from fpb_env.synthetic import (
+from fpb_env.motion.synthetic import (
     SITE_PRESETS,
     default_motion,
     harmonic,

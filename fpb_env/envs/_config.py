@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from ..assembly import StructuralModel, assemble
-from ..bridge import BridgeSpec
-from ..ground_motion import GroundMotion
-from ..presets import paper_bridge
+from ..model.assembly import StructuralModel, assemble
+from ..model.bridge import BridgeSpec
+from ..model.presets import paper_bridge
+from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN, STANDARD_GRAVITY
 
 CONTROLS = ("abutment", "friction", "both")
@@ -97,7 +97,7 @@ def build_model(control: str, bridge: Any) -> StructuralModel:
 
 def build_suite(source: Any):
     """The ground-motion suite of ``ground_motions`` (None for the synthetic generator)."""
-    from ..suites import GroundMotionSuite, load_fema_p695, load_folder
+    from ..motion.suites import GroundMotionSuite, load_fema_p695, load_folder
 
     if isinstance(source, str) and source == "synthetic":
         return None
@@ -112,7 +112,7 @@ def build_suite(source: Any):
         if path.is_dir():
             return load_folder(path)
         if path.is_file():
-            from ..records import load_record
+            from ..motion.records import load_record
 
             return GroundMotionSuite((load_record(path),), path.stem)
         raise ValueError(
@@ -283,7 +283,7 @@ def pick_motion(rng: np.random.Generator, options: dict[str, Any], suite,
     record_seed = None
     if chosen is None:
         if suite is None:
-            from ..synthetic import kanai_tajimi
+            from ..motion.synthetic import kanai_tajimi
 
             record_seed = int(rng.integers(0, 2**63 - 1))
             gm = kanai_tajimi(np.random.default_rng(record_seed), 0.4 if pga is None else pga,

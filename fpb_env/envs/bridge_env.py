@@ -1,15 +1,15 @@
 """Gymnasium environment: semi-active control of a bridge on friction pendulum bearings.
 
-A thin adapter over :class:`fpb_env.simulator.Stepper`, the one stepping core that
+A thin adapter over :class:`fpb_env.sim.simulator.Stepper`, the one stepping core that
 :func:`fpb_env.simulate` uses too: the env maps an action in ``[-1, 1]`` to capacity multipliers
 of the friction elements, advances the stepper by ``substeps = control_dt / dt`` exact steps,
 keeps the episode histories in preallocated buffers and computes the observation and reward in
-one small numba kernel (``_kernels``). Argument checks, bridge and ground-motion resolution and
+one small numba kernel (``fpb_env._compiled.env_kernels``). Argument checks, bridge and ground-motion resolution and
 the observation program live in ``_config``, rendering in ``_render``;
 :class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv` is the native vector version.
 
 Units: SI internally; ``info`` reports kN and cm with a suffix. Signs as in
-:mod:`fpb_env.assembly`: +x along the deck, displacements relative to the ground, friction force
+:mod:`fpb_env.model.assembly`: +x along the deck, displacements relative to the ground, friction force
 ``f`` positive on the deck. Observations are float32, the simulator float64.
 """
 
@@ -23,11 +23,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import logger, spaces
 
-from ..assembly import StructuralModel
-from ..bridge import BridgeSpec
-from ..ground_motion import GroundMotion
-from ..results import SimulationResult
-from ..simulator import METHODS, Stepper, check_time_step
+from .._compiled.env_kernels import _post, _prepare, measure_program
+from ..model.assembly import StructuralModel
+from ..model.bridge import BridgeSpec
+from ..motion.ground_motion import GroundMotion
+from ..sim.results import SimulationResult
+from ..sim.simulator import METHODS, Stepper, check_time_step
 from ._config import (  # noqa: F401  (re-exported: the public names of this module)
     _FEMA,
     _K_ACT,
@@ -57,7 +58,6 @@ from ._config import (  # noqa: F401  (re-exported: the public names of this mod
     peaks_dict,
     pick_motion,
 )
-from ._kernels import _post, _prepare, measure_program
 from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
@@ -308,7 +308,7 @@ class FPBBridgeEnv(gym.Env):
         if self._pga_range is not None and self._pga_range[0] <= 0.0:
             raise ValueError(f"pga_range_g must be positive, got {pga_range_g!r}")
         self._syn_duration = _nonneg("synthetic_duration", synthetic_duration, positive=True)
-        from ..synthetic import SITE_PRESETS
+        from ..motion.synthetic import SITE_PRESETS
 
         if synthetic_site not in SITE_PRESETS:
             raise ValueError(

@@ -26,7 +26,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from ._vec_kernel import INFO_KEYS
+from .._compiled.vec_kernel import INFO_KEYS
 from .vector_env import FPBBridgeVectorEnv
 
 _PER_ENV = ("ground_motion", "np_random", "elapsed_steps", "n_steps", "render_mode")

@@ -2,7 +2,7 @@
 
 :class:`FPBBridgeVectorEnv` is ``num_envs`` independent copies of :class:`FPBBridgeEnv` (same
 keyword arguments, same spaces, same observation, reward and episode end), stepped by one
-compiled, thread-parallel call per vector step (``_kernels.vec_step``: action mapping, the
+compiled, thread-parallel call per vector step (``vec_kernel.vec_step``: action mapping, the
 exact shear-balance steps, observation, reward and running peaks of every bridge). Sub-env ``i``
 gives the same observations, rewards, flags and infos as ``FPBBridgeEnv`` reset with seed
 ``seed + i``, i.e. as ``gymnasium.vector.SyncVectorEnv`` of ``FPBBridgeEnv`` with the same
@@ -34,11 +34,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._compiled.vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, vec_step
 from .._threads import _ctl as _blas_controller
 from .._threads import openmp_wait_defaults
-from ..ground_motion import GroundMotion
+from ..motion.ground_motion import GroundMotion
 from ._config import _nonneg, check_options, episode_steps, initial_obs, peaks_dict, pick_motion
-from ._vec_kernel import INFO_KEYS, N_OUT, THREAD_STRIDE, vec_step
 from .bridge_env import FPBBridgeEnv
 
 openmp_wait_defaults()

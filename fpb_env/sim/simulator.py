@@ -14,14 +14,14 @@ import warnings
 import numpy as np
 import scipy.linalg
 
-from ._linalg import _mul
-from ._threads import single_blas
-from .assembly import StructuralModel, assemble
-from .bridge import BridgeSpec
-from .ground_motion import GroundMotion
-from .kernel import FULL, MODAL, run_steps, work_arrays
-from .modal import modal_analysis
-from .shear_balance import EXACT, PAPER
+from .._compiled.kernel import FULL, MODAL, run_steps, work_arrays
+from .._compiled.linalg import _mul
+from .._compiled.shear_balance import EXACT, PAPER
+from .._threads import single_blas
+from ..model.assembly import StructuralModel, assemble
+from ..model.bridge import BridgeSpec
+from ..model.modal import modal_analysis
+from ..motion.ground_motion import GroundMotion
 from .state_space import ContinuousSystem, continuous_system, discretize
 
 METHODS = {"exact": EXACT, "paper": PAPER}

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from .assembly import StructuralModel
+from ..model.assembly import StructuralModel
 
 
 @dataclass(frozen=True)

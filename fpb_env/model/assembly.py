@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from ._threads import single_blas
+from .._threads import single_blas
 from .bridge import BridgeSpec
 from .elements import beam_uniform_load, frame_mass, frame_stiffness
 

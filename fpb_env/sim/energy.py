@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._linalg import mul
-from ._threads import single_blas
+from .._compiled.linalg import mul
+from .._threads import single_blas
 from .state_space import foh_matrices
 
 GAUSS_POINTS = 6

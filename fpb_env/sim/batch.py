@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .kernel import CHUNK_STRIDE, run_batch, work_arrays
+from .._compiled.kernel import CHUNK_STRIDE, run_batch, work_arrays
 from .simulator import StateAccess, Stepper
 
 

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .units import STANDARD_GRAVITY
+from ..units import STANDARD_GRAVITY
 
 
 @dataclass(frozen=True)

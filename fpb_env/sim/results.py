@@ -16,11 +16,11 @@ from functools import cached_property
 
 import numpy as np
 
-from ._linalg import mul
-from .assembly import StructuralModel
+from .._compiled.linalg import mul
+from ..model.assembly import StructuralModel
+from ..units import CM, KN
 from .energy import EnergyTerms, energy_terms
 from .state_space import foh_matrices
-from .units import CM, KN
 
 
 @dataclass(frozen=True)

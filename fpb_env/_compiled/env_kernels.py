@@ -4,7 +4,7 @@
 rate limit); ``_measure`` computes the observation, the reward terms and the running peaks of a
 control step from the stepper's own (modal) states, by the program of ``measure_program``;
 ``_post`` also copies the step into the episode buffers (``_record``). ``FPBBridgeEnv`` calls
-``_prepare`` and ``_post`` around ``Stepper.advance``; the vector env's ``_vec_kernel.vec_step``
+``_prepare`` and ``_post`` around ``Stepper.advance``; the vector env's ``vec_kernel.vec_step``
 inlines ``_prepare`` and ``_measure``, so both envs compute the same values by the same
 operations.
 
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .._linalg import _mul
+from .linalg import _mul
 
 
 @njit(cache=True)

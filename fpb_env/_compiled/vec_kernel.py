@@ -1,9 +1,9 @@
 """The compiled step of N bridges of one model: ``vec_step``, the core of the vector env.
 
 One call does a whole control step of every bridge, in parallel over the bridges (numba
-``prange``): the action mapping (``_kernels._prepare``), the exact shear-balance steps
+``prange``): the action mapping (``env_kernels._prepare``), the exact shear-balance steps
 (``kernel._steps``, the core of ``kernel.run_steps``), the observation, reward terms and
-running peaks (``_kernels._measure``, the single env's own), termination and truncation. Each
+running peaks (``env_kernels._measure``, the single env's own), termination and truncation. Each
 bridge gets bit for bit the floating-point values of the single env (the same functions on
 the same states); ``tests/test_vector_env.py`` checks it. No episode histories are kept.
 
@@ -12,7 +12,7 @@ argument (and per array view made); that dominated the vector step (and makes th
 for the shared arrays' counters). So ``_chunk``, the step of a chunk of bridges, is compiled
 without reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the
 caller), and what it calls is inlined into it (``inline="always"``: ``_one``, the step of one
-bridge, ``_steps``, ``_measure`` and, from their own Python source, ``_kernels._prepare``,
+bridge, ``_steps``, ``_measure`` and, from their own Python source, ``env_kernels._prepare``,
 ``shear_balance.solve_box``), their arguments grouped in tuples (CPython
 passes a call of more than 30 arguments as ``*args``, which numba cannot inline). ``_chunk``
 itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it does. A call
@@ -25,10 +25,10 @@ Both functions are cached. ``shear_balance._paper_step`` allocates and sets ``_n
 itself: a callee inherits ``_nrt=False`` from its caller otherwise.
 
 Numba's cache keys a function by its own file only, and these inline code from
-``kernel.py``, ``shear_balance.py`` and ``_kernels.py``: ``fpb_env._cache_guard`` drops the
+``kernel.py``, ``shear_balance.py`` and ``env_kernels.py``: ``fpb_env._compiled._guard`` drops the
 package's cache files on import when any compiled source changed.
 
-Units: SI (forces N, displacements m, ag m/s^2); see ``_kernels._post`` for ``out``.
+Units: SI (forces N, displacements m, ag m/s^2); see ``env_kernels._post`` for ``out``.
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..kernel import _steps
-from ._kernels import _measure, _prepare
+from .env_kernels import _measure, _prepare
+from .kernel import _steps
 
 THREAD_STRIDE = 128  # row spacing of the per-thread work arrays: no false sharing
-N_OUT = 11  # entries of a step's ``out`` row, as in ``_kernels._post``
+N_OUT = 11  # entries of a step's ``out`` row, as in ``env_kernels._post``
 #: rows of ``vec_step``'s ``info`` matrix: the per-step ``info`` keys of ``FPBBridgeEnv``
 INFO_KEYS = ("time", "reward_shear", "reward_disp", "reward_force", "reward_action",
              "reward_termination", "pier_shear_kN", "deck_disp_cm", "device_force_kN",
@@ -123,7 +123,7 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
 
     ``actions`` (N, n_act); ``ctl = (ctrl, lo, hi, decay, max_step)`` the action map;
     ``mats`` the stepper's matrices and friction law (``Stepper._mats``, ``_law``, ``_code``);
-    ``prog`` from ``_kernels.measure_program``; per bridge ``st = (a_prev, level, z, f, w_prev, status,
+    ``prog`` from ``env_kernels.measure_program``; per bridge ``st = (a_prev, level, z, f, w_prev, status,
     v, ag, k, n_ctrl, lu, piv, cmask, cm, obs, peak, nbuf, nptr)``: actuator state, stepper
     state and LU cache, ag on the dt grid (entry 0 at t = 0), control-step counter and episode
     length, the float32 observation, the running peaks, and the standard normal noise drawn

@@ -2,8 +2,8 @@
 
 Numba keys a cached function by its own source file only (its modification time and size). The
 compiled cores here inline functions from other files: ``kernel._steps`` inlines
-``shear_balance.solve_box``, the vector env's ``_vec_kernel._chunk`` inlines ``kernel._steps`` and
-``envs._kernels._measure``. After an edit of one of those files (an editable install, a
+``shear_balance.solve_box``, the vector env's ``vec_kernel._chunk`` inlines ``kernel._steps`` and
+``env_kernels._measure``. After an edit of one of those files (an editable install, a
 ``git pull``) numba would load a stale compiled copy of the others: wrong results, or a crash
 when an argument layout changed. ``invalidate_stale_caches`` runs once on ``import fpb_env``,
 before anything compiles: it hashes the compiled sources and, when the hash differs from the one
@@ -18,31 +18,26 @@ import hashlib
 import os
 from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parent
-#: the files with cached numba functions, and what they inline from each other
-COMPILED = ("_linalg.py", "shear_balance.py", "kernel.py", "newmark.py", "envs/_kernels.py",
-            "envs/_vec_kernel.py")  # fmt: skip
+PACKAGE = Path(__file__).resolve().parent  # the ``_compiled`` folder: every cached numba function
 STAMP = "fpb_env_numba_sources.sha256"
 
 
 def sources_hash(package: Path = PACKAGE) -> str:
     """SHA-256 over the compiled sources (name and content of each)."""
     h = hashlib.sha256()
-    for rel in COMPILED:
-        path = package / rel
-        h.update(rel.encode())
-        h.update(path.read_bytes() if path.exists() else b"")
+    for path in sorted(package.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
     return h.hexdigest()
 
 
 def cache_dirs(package: Path = PACKAGE) -> list[Path]:
     """Where numba keeps the package's cache: ``__pycache__`` beside the sources, or the mirror
     of the source tree under ``NUMBA_CACHE_DIR`` when that is set."""
-    dirs = {package / "__pycache__", package / "envs" / "__pycache__"}
+    dirs = {package / "__pycache__"}
     root = os.environ.get("NUMBA_CACHE_DIR")
     if root:
-        for sub in (package, package / "envs"):
-            dirs.add(Path(root) / sub.relative_to(sub.anchor))
+        dirs.add(Path(root) / package.relative_to(package.anchor))
     return sorted(dirs)
 
 
