@@ -13,6 +13,8 @@ from .model.friction import CoulombFriction, MokhaFriction
 from .model.modal import ModalResult, modal_analysis
 from .model.presets import paper_bridge
 from .motion.ground_motion import GroundMotion
+from .motion.records import load_record
+from .sim.batch import BatchStepper
 from .sim.results import SimulationResult
 from .sim.simulator import Stepper, simulate
 from .sim.state_space import ContinuousSystem, DiscreteSystem, continuous_system, discretize
@@ -20,10 +22,10 @@ from .sim.state_space import ContinuousSystem, DiscreteSystem, continuous_system
 __version__ = "0.1.0"
 
 __all__ = [
-    "Abutment", "Bearing", "BridgeSpec", "ContinuousSystem", "CoulombFriction", "Damping",
+    "Abutment", "BatchStepper", "Bearing", "BridgeSpec", "ContinuousSystem", "CoulombFriction", "Damping",
     "DiscreteSystem", "FrictionElement", "GroundMotion", "MemberSection", "ModalResult",
     "MokhaFriction", "SimulationResult", "Stepper", "StructuralModel", "assemble",
-    "continuous_system", "discretize", "modal_analysis", "paper_bridge", "simulate",
+    "continuous_system", "discretize", "load_record", "modal_analysis", "paper_bridge", "simulate",
 ]  # fmt: skip
 
 from .registration import register_envs  # noqa: E402
