@@ -1,4 +1,4 @@
-"""OpenSees model of the paper's bridge, for ``scripts/bench.py`` section 3 (openseespy, optional).
+"""OpenSees model of the paper's bridge, for ``fpb-env bench`` section 3 (openseespy, optional).
 
 The same bridge, record and dt as ours: the paper mesh (one element per member, consistent
 mass) in 2D (ndm 2, ndf 3); each bearing a ``flatSliderBearing`` (Coulomb or VelDependent,

@@ -1,0 +1,88 @@
+"""The ``fpb-env bench`` command: the sections in order, one JSON (see :mod:`fpb_env.bench`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+from .accuracy import bench_accuracy
+from .common import jsonable, machine_info, records, truncate
+from .env import bench_vector_env
+from .opensees import bench_opensees
+from .speed import bench_batch, bench_single
+from .viaduct import bench_viaduct
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="seconds-long run (smoke test)")
+    p.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    p.add_argument("--repeat", type=int, default=None, help="timing repeats (best of); 5, or 2 with --quick")
+    p.add_argument("--ref-cache", type=Path, default=None, help="JSON cache of reference peaks (section 2)")
+    p.add_argument(
+        "--skip",
+        default="",
+        help="comma-separated sections to skip: single,batch,accuracy,opensees,env,viaduct",
+    )
+    a = p.parse_args(argv)
+    quick = a.quick
+    repeat = a.repeat or (2 if quick else 5)
+    skip = {s.strip() for s in a.skip.split(",") if s.strip()}
+    t_start = time.perf_counter()
+    info = machine_info()
+    print(
+        f"fpb_env {info['fpb_env']} | {info['platform']} | python {info['python']} | numpy "
+        f"{info['numpy']} | "
+        f"numba {info['numba']} ({info['numba_threads']} threads) | {info['cpu_count']} cores | "
+        "load average "
+        f"{info['loadavg_start'][0]:.2f} (shared machine: timings are best of {repeat}) | "
+        f"{'quick' if quick else 'full'} run"
+    )
+    recs = records(quick)
+    kobe = recs["kobe"]
+    kobe_short = truncate(kobe, 15.0) if quick else kobe
+    out: dict = {"machine": info, "quick": quick, "repeat": repeat}
+
+    if "single" not in skip:
+        out["single"] = bench_single(kobe_short, 0.005, repeat)
+    if "batch" not in skip:
+        sizes = (1, 16, 256, 1024)
+        out["batch"] = bench_batch(
+            kobe, 0.005, sizes, 5e4 if quick else 4e6, repeat, max_steps=10_000 if quick else 50_000
+        )
+        r256 = max((r for r in out["batch"] if r["N"] == 256), key=lambda r: r["bridge_steps_per_s"])
+        out["batch_goal_5M_at_256"] = r256["bridge_steps_per_s"] >= 5e6
+        print(
+            f"    goal >= 5,000,000 bridge-steps/s at N = 256: "
+            f"{'met' if out['batch_goal_5M_at_256'] else 'NOT met'} (best "
+            f"{r256['bridge_steps_per_s']:,.0f}, "
+            f"{r256['threads']} thread(s))"
+        )
+    refs = {}
+    if "accuracy" not in skip:
+        if quick:
+            cases = [("isolated", "kobe", truncate(kobe, 15.0))]
+        else:
+            cases = [(c, name, gm) for c in ("isolated", "hinged") for name, gm in recs.items()]
+        out["accuracy"] = bench_accuracy(cases, quick, max(1, repeat // 2), a.ref_cache)
+        refs = out["accuracy"]["references"]
+    if "opensees" not in skip:
+        out["opensees"] = bench_opensees(kobe_short, 0.005, 1 if quick else 3, refs)
+    if "env" not in skip:
+        out["env"] = bench_vector_env((1, 16) if quick else (1, 16, 256, 1024), quick, repeat)
+        if "skipped" in out["env"]:
+            print(f"\n[4] env steps per second: skipped: {out['env']['skipped']}")
+    if "viaduct" not in skip:
+        spans = (3, 10, 30) if quick else (3, 10, 20, 30)
+        out["viaduct"] = bench_viaduct(truncate(kobe, 5.0 if quick else 20.0), 0.005, spans, repeat)
+    info["loadavg_end"] = list(os.getloadavg())
+    out["total_wall_s"] = time.perf_counter() - t_start
+    print(f"\ntotal {out['total_wall_s']:.1f} s; load average at the end {info['loadavg_end'][0]:.2f}")
+    if a.out is not None:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(jsonable(out), indent=1))
+        print(f"wrote {a.out}")
+    return out
