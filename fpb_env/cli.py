@@ -2,18 +2,37 @@
 
 ``fpb-env simulate``: one bridge configuration under a ground motion (the built-in synthetic
 default, or a record file), printing the paper's peak table (kN, kN-m, cm).
-``fpb-env compare``: every controller on the same records (see ``agents.compare``).
+``fpb-env compare``: every controller on the same records (:mod:`agents.compare`).
+``fpb-env train``: an SB3 agent, rl-baselines3-zoo flags (:mod:`agents.train`; the ``[rl]`` extra).
+``fpb-env reproduce table2|figures``: the paper's Table II or Figures 3-20
+(:mod:`fpb_env.commands.table2`, :mod:`fpb_env.commands.figures`).
+``fpb-env bench``: speed, accuracy against the event-driven reference, OpenSees, env and viaduct
+scaling (:mod:`fpb_env.bench`).
+
+``fpb-env <command> --help`` lists each command's options. Every command checks its paths before
+it computes: an unusable value is one ``error: ...`` line on stderr and exit status 2, and an
+existing output is never overwritten without ``--overwrite`` (``train`` picks a new run folder).
+The commands' modules, and with them SB3, torch and matplotlib, are imported only when run.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
-from pathlib import Path
 
+from .commands.outputs import UsageError, check_input_file, check_output_file, fail
 from .model.presets import CONFIGURATIONS, paper_bridge
-from .sim.simulator import simulate
+
+# command -> (module, what it needs if the import fails); each module has main(argv)
+COMMANDS = {
+    "compare": ("agents.compare", "the 'agents' package"),
+    "train": ("agents.train", "the [rl] extra: pip install torch==2.13.0 && pip install -e '.[rl]'"),
+    "bench": ("fpb_env.bench", "fpb_env.bench"),
+    "reproduce table2": ("fpb_env.commands.table2", "fpb_env.commands"),
+    "reproduce figures": ("fpb_env.commands.figures", "fpb_env.commands"),
+}
 
 
 def _motion(args):
@@ -31,6 +50,12 @@ def _motion(args):
 
 
 def cmd_simulate(args) -> int:
+    """``fpb-env simulate``: print (and with ``--json`` write) the peak table."""
+    from .sim.simulator import simulate
+
+    path = check_output_file(args.json, "--json", args.overwrite) if args.json else None
+    if args.record:
+        check_input_file(args.record, "--record")
     gm = _motion(args)
     configs = CONFIGURATIONS[:3] if args.config == "all" else (args.config,)
     table = {}
@@ -42,28 +67,24 @@ def cmd_simulate(args) -> int:
     print(f"{'':>6}" + "".join(f"{c:>14}" for c in table))
     for k in keys:
         print(f"{k:>6}" + "".join(f"{table[c].get(k, 0.0):>14.4g}" for c in table))
-    if args.json:
-        path = Path(args.json)
-        if path.exists() and not args.overwrite:
-            print(f"error: {path} exists (use --overwrite)", file=sys.stderr)
-            return 2
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps({"record": gm.name, "dt": args.dt, "peaks": table}, indent=1))
     return 0
 
 
-def cmd_compare(args) -> int:
+def run_command(name: str, argv: list[str]) -> int:
+    """Import the module of command ``name`` and run its ``main(argv)``; the exit status."""
+    module, needs = COMMANDS[name]
     try:
-        from agents.compare import main as compare_main
-    except ImportError as exc:  # pragma: no cover - the agents package ships with fpb_env
-        print(f"error: the comparison needs the 'agents' package and its extras: {exc}", file=sys.stderr)
-        return 2
-    return compare_main(args.rest)
+        mod = importlib.import_module(module)
+    except ImportError as exc:
+        return fail(f"fpb-env {name} needs {needs}: {exc}")
+    rc = mod.main(argv)
+    return rc if isinstance(rc, int) else 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["compare"]:  # its own parser takes every option (argparse REMAINDER cannot)
-        return cmd_compare(argparse.Namespace(rest=argv[1:]))
+def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="fpb-env", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     sub = p.add_subparsers(dest="command", required=True)
@@ -77,15 +98,27 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--json", default=None, help="also write the table here")
     s.add_argument("--overwrite", action="store_true")
     s.set_defaults(func=cmd_simulate)
-    c = sub.add_parser("compare", help="compare every controller on the same records", add_help=False)
-    c.add_argument("rest", nargs=argparse.REMAINDER)
-    c.set_defaults(func=cmd_compare)
-    args = p.parse_args(argv)
+    # the others parse their own options (argparse REMAINDER cannot take every option): listed here
+    # for --help only, dispatched in main() before this parser runs
+    sub.add_parser("compare", help="compare every controller on the same records", add_help=False)
+    sub.add_parser("train", help="train an SB3 agent (the [rl] extra)", add_help=False)
+    r = sub.add_parser("reproduce", help="reproduce the paper's Table II or Figures 3-20")
+    r.add_argument("what", choices=("table2", "figures"), help="then its own options (--help)")
+    sub.add_parser("bench", help="benchmarks: speed, accuracy, OpenSees, env, viaduct", add_help=False)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``fpb-env`` with ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    head = " ".join(argv[:2]) if argv[:1] == ["reproduce"] else " ".join(argv[:1])
+    if head in COMMANDS:
+        return run_command(head, argv[len(head.split()):])
+    args = _parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, TypeError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    except (UsageError, ValueError, TypeError, OSError) as exc:
+        return fail(exc)
 
 
 if __name__ == "__main__":

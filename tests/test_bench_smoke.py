@@ -1,4 +1,4 @@
-"""scripts/bench.py: the quick run writes its JSON with every section; the OpenSees comparison.
+"""``fpb-env bench`` (:mod:`fpb_env.bench`): the quick run writes its JSON with every section; OpenSees.
 
 The smoke test runs ``scripts/bench.py --quick`` as a user would (subprocess, repository root);
 the OpenSees part is skipped when openseespy is not importable. The full-length OpenSees
@@ -7,7 +7,6 @@ comparison (Kobe, 50 s, dt = 0.005 s, a few seconds) needs openseespy too (the `
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -20,10 +19,13 @@ BENCH = ROOT / "scripts" / "bench.py"
 
 
 def _load_bench():
-    spec = importlib.util.spec_from_file_location("fpb_bench", BENCH)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    from types import SimpleNamespace
+
+    from fpb_env.bench.common import records
+    from fpb_env.bench.opensees import bench_opensees
+    from fpb_env.bench.opensees_model import import_opensees
+
+    return SimpleNamespace(import_opensees=import_opensees, records=records, bench_opensees=bench_opensees)
 
 
 def _opensees_available() -> bool:

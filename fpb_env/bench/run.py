@@ -8,18 +8,28 @@ import os
 import time
 from pathlib import Path
 
+from fpb_env._threads import openmp_wait_defaults
+from fpb_env.commands.outputs import UsageError, check_input_dir, check_output_file, fail
+
 from .accuracy import bench_accuracy
-from .common import jsonable, machine_info, records, truncate
+from .common import DEFAULT_RECORDS, jsonable, machine_info, records, truncate
 from .env import bench_vector_env
 from .opensees import bench_opensees
 from .speed import bench_batch, bench_single
 from .viaduct import bench_viaduct
 
 
-def main(argv=None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv=None) -> dict | int:
+    """Run the sections; returns the results (a dict), or the exit status 2 for unusable paths."""
+    from fpb_env import bench
+
+    p = argparse.ArgumentParser(prog="fpb-env bench", description=bench.__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("--quick", action="store_true", help="seconds-long run (smoke test)")
     p.add_argument("--out", type=Path, default=None, help="write the results as JSON")
+    p.add_argument("--overwrite", action="store_true", help="overwrite an existing --out file")
+    p.add_argument("--records", type=Path, default=DEFAULT_RECORDS,
+                   help="folder of the paper's records (default: ../shared/records of the repository)")
     p.add_argument("--repeat", type=int, default=None, help="timing repeats (best of); 5, or 2 with --quick")
     p.add_argument("--ref-cache", type=Path, default=None, help="JSON cache of reference peaks (section 2)")
     p.add_argument(
@@ -28,6 +38,15 @@ def main(argv=None) -> dict:
         help="comma-separated sections to skip: single,batch,accuracy,opensees,env,viaduct",
     )
     a = p.parse_args(argv)
+    try:  # before anything runs
+        if a.out is not None:
+            check_output_file(a.out, "--out", a.overwrite)
+        if a.ref_cache is not None and not a.ref_cache.is_file():
+            check_output_file(a.ref_cache, "--ref-cache")  # a cache: reused and updated if it exists
+        check_input_dir(a.records, "--records")
+    except UsageError as exc:
+        return fail(exc)
+    openmp_wait_defaults()  # before numba's first parallel launch (see fpb_env._threads)
     quick = a.quick
     repeat = a.repeat or (2 if quick else 5)
     skip = {s.strip() for s in a.skip.split(",") if s.strip()}
@@ -41,7 +60,7 @@ def main(argv=None) -> dict:
         f"{info['loadavg_start'][0]:.2f} (shared machine: timings are best of {repeat}) | "
         f"{'quick' if quick else 'full'} run"
     )
-    recs = records(quick)
+    recs = records(quick, a.records)
     kobe = recs["kobe"]
     kobe_short = truncate(kobe, 15.0) if quick else kobe
     out: dict = {"machine": info, "quick": quick, "repeat": repeat}

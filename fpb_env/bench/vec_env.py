@@ -21,25 +21,19 @@ that resets them all (the amortised rate, resets included). Run from the reposit
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
+import platform
+import time
 
-# Spin briefly, then sleep, between parallel regions: on a loaded machine endlessly spinning
-# OpenMP workers lose the CPU and every region waits a scheduler time slice (set before numba
-# starts its threads).
-from fpb_env._threads import openmp_wait_defaults  # noqa: E402
+import gymnasium as gym
+import numba
+import numpy as np
 
-openmp_wait_defaults()
-
-import argparse  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import time  # noqa: E402
-
-import gymnasium as gym  # noqa: E402
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-
-import fpb_env  # noqa: E402, F401  (registers the ids)
+import fpb_env  # noqa: F401  (registers the ids)
+from fpb_env._threads import openmp_wait_defaults
+from fpb_env.commands.outputs import UsageError, check_output_file, fail
 
 ENV_ID = "fpb_env/FPBBridge-v0"
 GOAL = 5_000_000  # [bridge-steps/s] at N = 256
@@ -106,7 +100,7 @@ def _rates(name: str, n: int, steps: int, wall: float, cpu: float, substeps: int
             "bridge_steps_per_cpu_s": n * steps * substeps / cpu if cpu > 0 else float("nan")}  # fmt: skip
 
 
-def main(argv: list[str] | None = None) -> dict:
+def main(argv: list[str] | None = None) -> dict | int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="1,16,256,1024", help="comma-separated N")
     p.add_argument("--steps", type=int, default=200, help="vector steps per timing window")
@@ -114,7 +108,17 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--episode", action="store_true", help="also time whole episodes with resets")
     p.add_argument("--skip-sb3", action="store_true", help="only the Gymnasium vector env")
     p.add_argument("--out", help="write the results as JSON")
+    p.add_argument("--overwrite", action="store_true", help="overwrite an existing --out file")
     args = p.parse_args(argv)
+    try:
+        if args.out:
+            check_output_file(args.out, "--out", args.overwrite)
+    except UsageError as exc:
+        return fail(exc)
+    # Spin briefly, then sleep, between parallel regions: on a loaded machine endlessly spinning
+    # OpenMP workers lose the CPU and every region waits a scheduler time slice (set before
+    # numba's first parallel launch).
+    openmp_wait_defaults()
     sizes = [int(s) for s in args.sizes.split(",") if s]
     kwargs = {"control_dt": 0.02, "dt": 0.005}
     rows = []

@@ -1,0 +1,163 @@
+"""The finite-element mesh of a bridge: DOF numbering, beam elements, springs, friction elements.
+
+The first half of :func:`fpb_env.model.assembly.assemble`: :func:`build_mesh` numbers every DOF
+of the deck, the piers and the abutments (``dof_labels`` such as ``"deck[3].ux"``), and collects
+the element matrices, the springs (the pendulum W/R of eq. 3 and flexible abutments), the friction
+elements with their two DOFs (deck, then pier cap or abutment), and the DOFs the outputs read.
+Units: SI; angles of the members in [rad] (0 along the deck, pi/2 up a pier).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .bridge import BridgeSpec
+from .elements import frame_mass, frame_stiffness
+from .loads import bearing_loads
+from .structural import FrictionElement
+
+
+class _Dofs:
+    """Global DOF numbering with shared DOFs and supports."""
+
+    def __init__(self) -> None:
+        self.labels: list[str] = []
+        self.restrained: set[int] = set()
+
+    def new(self, label: str, restrained: bool = False) -> int:
+        self.labels.append(label)
+        if restrained:
+            self.restrained.add(len(self.labels) - 1)
+        return len(self.labels) - 1
+
+
+@dataclass
+class Mesh:
+    """Everything :func:`build_mesh` collects, in global DOF numbers (before any reduction)."""
+
+    dofs: _Dofs = field(default_factory=_Dofs)
+    elements: list[tuple[list[int], np.ndarray, np.ndarray]] = field(default_factory=list)
+    springs: list[tuple[int, int | None, float]] = field(default_factory=list)  # (a, b or ground, k)
+    friction_cols: list[tuple[int, int | None]] = field(default_factory=list)
+    friction: list[FrictionElement] = field(default_factory=list)
+    bearing_of_pier: list[int | None] = field(default_factory=list)
+    pier_base: list[tuple[int, int]] = field(default_factory=list)  # (ux, rz) at each pier base
+    pier_top_ux: list[int] = field(default_factory=list)
+    deck_at_pier: list[int] = field(default_factory=list)
+    deck_nodes: list[list[int]] = field(default_factory=list)  # [ux, uy, rz] per deck node
+    reactions: list[tuple[str, int, float | None]] = field(default_factory=list)  # k None: rigid
+    extra_mass: dict[int, float] = field(default_factory=dict)
+    device_index: int | None = None
+
+
+def build_mesh(spec: BridgeSpec) -> Mesh:
+    """The mesh of ``spec``: deck, then piers and bearings, then abutments."""
+    mesh = Mesh()
+    _deck(mesh, spec)
+    _piers(mesh, spec)
+    _abutments(mesh, spec)
+    return mesh
+
+
+def _deck(mesh: Mesh, spec: BridgeSpec) -> None:
+    """Deck nodes; support nodes at the abutments (index 0, -1) and piers."""
+    dofs, deck = mesh.dofs, spec.deck
+    rho_deck = deck.density * spec.weight_ratio  # the weight ratio scales the deck mass
+    n_e = spec.elements_per_span
+    n_deck = len(spec.spans) * n_e + 1
+    for k in range(n_deck):
+        at_abut = k in (0, n_deck - 1)
+        ux = dofs.new(f"deck[{k}].ux")
+        uy = dofs.new(f"deck[{k}].uy", restrained=at_abut)  # abutments carry the deck vertically
+        rz = dofs.new(f"deck[{k}].rz")
+        mesh.deck_nodes.append([ux, uy, rz])
+    for k, s in enumerate(spec.spans):
+        L = s / n_e
+        for j in range(n_e):
+            a, b = k * n_e + j, k * n_e + j + 1
+            mesh.elements.append((
+                mesh.deck_nodes[a] + mesh.deck_nodes[b],
+                frame_stiffness(deck.elastic_modulus, deck.area, deck.inertia, L, 0.0),
+                frame_mass(rho_deck, deck.area, L, 0.0, spec.mass_model),
+            ))  # fmt: skip
+
+
+def _piers(mesh: Mesh, spec: BridgeSpec) -> None:
+    """Piers, base fixed; the top shares uy with the deck (and ux too when pinned)."""
+    dofs, pier, n_e = mesh.dofs, spec.pier, spec.elements_per_span
+    W = bearing_loads(spec)
+    for i, (h, brg) in enumerate(zip(spec.pier_heights, spec.bearings, strict=True)):
+        top_deck = mesh.deck_nodes[(i + 1) * n_e]
+        mesh.deck_at_pier.append(top_deck[0])
+        n_p = spec.elements_per_pier
+        nodes = []
+        for k in range(n_p + 1):
+            base = k == 0
+            if k == n_p:
+                ux = top_deck[0] if brg.kind == "pinned" else dofs.new(f"pier{i + 1}[{k}].ux")
+                uy = top_deck[1]
+            else:
+                ux = dofs.new(f"pier{i + 1}[{k}].ux", restrained=base)
+                uy = dofs.new(f"pier{i + 1}[{k}].uy", restrained=base)
+            rz = dofs.new(f"pier{i + 1}[{k}].rz", restrained=base)
+            nodes.append([ux, uy, rz])
+        mesh.pier_base.append((nodes[0][0], nodes[0][2]))
+        mesh.pier_top_ux.append(nodes[-1][0])
+        L = h / n_p
+        for k in range(n_p):
+            mesh.elements.append((
+                nodes[k] + nodes[k + 1],
+                frame_stiffness(pier.elastic_modulus, pier.area, pier.inertia, L, np.pi / 2),
+                frame_mass(pier.density, pier.area, L, np.pi / 2, spec.mass_model),
+            ))  # fmt: skip
+        if brg.kind == "fpb":
+            if np.isfinite(brg.radius):
+                mesh.springs.append((top_deck[0], nodes[-1][0], W[i] / brg.radius))  # eq. 3
+            law = brg.friction
+            mesh.bearing_of_pier.append(len(mesh.friction))
+            mesh.friction_cols.append((top_deck[0], nodes[-1][0]))
+            mesh.friction.append(
+                FrictionElement(f"bearing{i + 1}", "bearing", W[i], law.mu_max, law.mu_min, law.rate)
+            )
+        else:
+            mesh.bearing_of_pier.append(None)
+
+
+def _abutments(mesh: Mesh, spec: BridgeSpec) -> None:
+    """Abutments: rigid or flexible hinges, or a friction device (rigid or on a flexible node)."""
+    dofs, pier = mesh.dofs, spec.pier
+    for side, abut, node in (("left", spec.left_abutment, 0), ("right", spec.right_abutment, -1)):
+        ux = mesh.deck_nodes[node][0]
+        pier_idx = 0 if side == "left" else spec.n_piers - 1
+        if spec.n_piers:
+            h = spec.pier_heights[pier_idx]
+            k_pier = 3 * pier.elastic_modulus * pier.inertia / h**3
+        else:
+            k_pier = np.nan
+        k_abut = abut.stiffness_ratio * k_pier
+        if abut.kind in ("hinge", "device") and np.isfinite(abut.stiffness_ratio) and not spec.n_piers:
+            raise ValueError("a flexible abutment needs a pier to define 3EI/h^3")
+        if abut.kind == "hinge":
+            if np.isfinite(abut.stiffness_ratio):
+                mesh.springs.append((ux, None, k_abut))
+                mesh.reactions.append((f"AR_{side}", ux, k_abut))
+            else:
+                dofs.restrained.add(ux)
+                mesh.reactions.append((f"AR_{side}", ux, None))
+        elif abut.kind == "device":
+            mesh.device_index = len(mesh.friction)
+            if np.isfinite(abut.stiffness_ratio):
+                a_node = dofs.new(f"abut_{side}.ux")
+                mesh.extra_mass[a_node] = abut.node_mass
+                mesh.springs.append((a_node, None, k_abut))
+                mesh.reactions.append((f"AR_{side}", a_node, k_abut))
+                mesh.friction_cols.append((ux, a_node))
+            else:
+                mesh.friction_cols.append((ux, None))
+                # the elastic force of the deck's end element: what a rigid hinge's AR measures
+                mesh.reactions.append((f"deck_end_force_{side}", ux, None))
+            mesh.friction.append(
+                FrictionElement(f"device_{side}", "device", abut.device_capacity, 1.0, 1.0, 0.0)
+            )
