@@ -51,6 +51,7 @@ ROOT = Path(__file__).resolve().parents[1]  # the repository of an editable inst
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    """The options of ``fpb-env train`` (rl-baselines3-zoo names)."""
     p = argparse.ArgumentParser(prog="fpb-env train", description=__doc__.split("\n")[0])
     p.add_argument("--algo", required=True, choices=sorted(rl.ALGOS))
     p.add_argument("--env", default="fpb_env/FPBBridge-v0")
@@ -123,6 +124,7 @@ class ScheduledEval(EvalCallback):
 
 
 def versions() -> dict[str, str]:
+    """Versions of Python and the packages, and the git commit, for ``config.json``."""
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                                 text=True, timeout=10).stdout.strip()  # fmt: skip

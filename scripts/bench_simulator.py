@@ -25,6 +25,7 @@ KOBE = Path(__file__).resolve().parents[2] / "shared" / "records" / "kobe_1995_j
 
 
 def kobe() -> GroundMotion:
+    """The Kobe record (JMA N-S) from ../shared/records, or a synthetic stand-in without it."""
     if KOBE.exists():
         return GroundMotion(np.loadtxt(KOBE) * STANDARD_GRAVITY, 0.01, "kobe_1995_jma_ns")
     from fpb_env.motion.synthetic import kanai_tajimi
@@ -33,6 +34,7 @@ def kobe() -> GroundMotion:
 
 
 def bench(bridge, gm: GroundMotion, dt: float, method: str, repeat: int) -> dict:
+    """Best-of-``repeat`` timings of ``simulate`` and of the stepping core on ``gm``."""
     stepper = Stepper(bridge, dt, method, max_block=1)
     n = int(round(gm.duration / dt))
     ag = np.ascontiguousarray(gm.sample(np.arange(1, n + 1) * dt))
@@ -54,6 +56,7 @@ def bench(bridge, gm: GroundMotion, dt: float, method: str, repeat: int) -> dict
 
 
 def main() -> None:
+    """Run the benchmark and print (and with ``--json`` write) the results."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeat", type=int, default=7)
     p.add_argument("--dt", type=float, default=0.005)

@@ -1,6 +1,6 @@
 """Compare every controller on the same test records (``fpb-env compare``; see :mod:`agents.compare`).
 
-    python scripts/compare.py --records ../shared/records --fema nearfield --out /tmp/compare
+python scripts/compare.py --records ../shared/records --fema nearfield --out /tmp/compare
 """
 
 import sys

@@ -17,6 +17,7 @@ START, END = "<!-- ENV-DOC-START -->", "<!-- ENV-DOC-END -->"
 
 
 def section() -> str:
+    """The README's environment section, generated from the env's docstring."""
     doc = inspect.cleandoc(FPBBridgeEnv.__doc__)
     summary, body = doc.split("\n", 1)
     body = re.sub(r"^## ", "### ", body.strip(), flags=re.M)
@@ -24,6 +25,7 @@ def section() -> str:
 
 
 def main() -> None:
+    """Rewrite the README's environment section."""
     path = Path(__file__).resolve().parents[1] / "README.md"
     text = path.read_text()
     if START not in text or END not in text:

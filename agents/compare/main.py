@@ -20,6 +20,7 @@ from .runs import DEV, aggregate_rl, evaluate_all, rl_runs, specs, test_sets, tr
 
 
 def parse(argv):
+    """The options of ``fpb-env compare`` (a leading ``--`` is dropped)."""
     p = argparse.ArgumentParser(prog="fpb-env compare", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--records", nargs="+", default=None, help="record folder(s)")

@@ -81,6 +81,7 @@ def reference_peaks(model, gm: GroundMotion, T: float, quick: bool) -> dict:
 
 
 def bench_accuracy(cases, quick: bool, repeat: int, cache_path: Path | None) -> dict:
+    """Section 2 over ``cases`` ``[(configuration, record name, motion)]``; references cached in ``cache_path``."""
     cache = {}
     if cache_path is not None and cache_path.exists():
         cache = json.loads(cache_path.read_text())

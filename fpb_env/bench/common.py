@@ -55,13 +55,14 @@ def truncate(gm: GroundMotion, duration: float) -> GroundMotion:
 
 
 def peak_error(pk: dict, ref: dict) -> tuple[float, str]:
-    """max over the Table II keys (nonzero in ``ref``) of |pk/ref - 1|, and the worst key."""
+    """Max over the Table II keys (nonzero in ``ref``) of |pk/ref - 1|, and the worst key."""
     errs = {k: abs(pk[k] / ref[k] - 1.0) for k in TABLE2_KEYS if ref.get(k, 0.0) > 0.0}
     worst = max(errs, key=errs.get)
     return errs[worst], worst
 
 
 def jsonable(x):
+    """``x`` with numpy values as Python ones and non-finite floats as strings."""
     if isinstance(x, dict):
         return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, list | tuple):
@@ -77,6 +78,7 @@ def jsonable(x):
 
 
 def machine_info() -> dict:
+    """Platform, versions, thread and core counts and the load average at the start."""
     import numba
 
     info = {

@@ -23,6 +23,7 @@ from .speed import simulate_breakdown
 
 
 def bench_opensees(gm: GroundMotion, dt: float, repeat: int, refs: dict) -> dict:
+    """Section 3 on ``gm`` at ``dt``: OpenSees against ours (``{"skipped": reason}`` without openseespy)."""
     try:
         ops = import_opensees()
     except ImportError as exc:

@@ -21,6 +21,7 @@ from .common import best_of
 
 
 def bench_single(gm: GroundMotion, dt: float, repeat: int) -> list[dict]:
+    """Section 1a: steps per second of one bridge, every configuration, method and linear path."""
     rows = []
     n = int(np.floor(gm.duration / dt + 1e-9))
     ag = np.ascontiguousarray(gm.sample(np.arange(1, n + 1) * dt))
@@ -117,6 +118,7 @@ def bench_batch(
     m: int = 4,
     max_steps: int = 50_000,
 ) -> list[dict]:
+    """Section 1b: bridge-steps per second of ``BatchStepper`` for each N of ``sizes``."""
     import numba
 
     spec = paper_bridge("isolated")

@@ -55,6 +55,7 @@ def _time(step, actions: np.ndarray, steps: int, repeat: int) -> tuple[float, fl
 
 
 def bench_gymnasium(n: int, steps: int, repeat: int, episode: bool, kwargs: dict) -> dict:
+    """Rates of ``gymnasium.make_vec`` (the native vector env) with ``n`` sub-envs."""
     envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -77,6 +78,7 @@ def bench_gymnasium(n: int, steps: int, repeat: int, episode: bool, kwargs: dict
 
 
 def bench_sb3(n: int, steps: int, repeat: int, kwargs: dict, step_info: bool) -> dict:
+    """Rates of the SB3 adapter with ``n`` sub-envs (with or without the per-step infos)."""
     from fpb_env.envs.sb3_vec import make_sb3_vec_env
 
     venv = make_sb3_vec_env(ENV_ID, n, seed=0, step_info=step_info, **kwargs)
@@ -101,6 +103,7 @@ def _rates(name: str, n: int, steps: int, wall: float, cpu: float, substeps: int
 
 
 def main(argv: list[str] | None = None) -> dict | int:
+    """The command; returns the results, or the exit status 2 for an unusable ``--out``."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--sizes", default="1,16,256,1024", help="comma-separated N")
     p.add_argument("--steps", type=int, default=200, help="vector steps per timing window")

@@ -27,6 +27,7 @@ def viaduct(n_spans: int) -> BridgeSpec:
 
 
 def bench_viaduct(gm: GroundMotion, dt: float, spans, repeat: int) -> dict:
+    """Section 5: step cost of viaducts of ``spans`` spans, modal and full paths, and the fitted exponents."""
     print(f"\n[5] viaduct scaling: {gm.name} {gm.duration:.1f} s, dt = {dt} s, exact method, best of {repeat}")
     print(f"{'spans':>5} {'n_dof':>5} {'q':>3} {'linear':>6} {'us/step':>9} {'ns/(n q)':>9} {'slip %':>7}")
     n = int(np.floor(gm.duration / dt + 1e-9))

@@ -178,6 +178,7 @@ def fig5(path, res, u, F, info, quick) -> dict:
 
 
 def harmonic_figures(out, sfx, quick, bar) -> dict:
+    """Figs 3-8 (harmonic verification); returns their measured values."""
     cyc = 3 if quick else 10
     summary = {
         "note": "Figs 3, 4, 6-8 drawn at U/(mu g) = 1 (the captions) and 1.5 (files *_U1.5)",
@@ -228,6 +229,7 @@ def harmonic_figures(out, sfx, quick, bar) -> dict:
 
 # --- earthquake figures (Figs 9-20) --------------------------------------------------------
 def shear_figures(out, sfx, runs, quick, bar) -> None:
+    """Figs 9-14: pier base shear / W of two configurations per record."""
     plt = _plt()
     for num, (rec, a_cfg, b_cfg) in SHEAR_FIGS.items():
         fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
@@ -279,6 +281,7 @@ def _study_axes(ax, x_labels, study):
 
 
 def study_figures(out, sfx, motions, duration, quick, bar) -> dict:
+    """Figs 15-20: the gamma and beta studies; returns them."""
     plt = _plt()
     tick = lambda _label: bar.update()  # noqa: E731
     gam, bet = {}, {}
@@ -346,6 +349,7 @@ def harmonic_lines(harm: dict) -> list[str]:
 
 
 def studies_markdown(st: dict, findings: list[dict], harm: list[str], label: str) -> str:
+    """The ``studies.md`` text: findings, study tables and the harmonic checks."""
     md = ["# Figures 3-20 of Wang, Chung & Liao (1998): study numbers", "", label]
     md += ["## Findings (Figs 15-20)", "", paper.format_findings_markdown(findings), ""]
     md += ["## Harmonic verification (Figs 3-8)", "", *harm, ""]
@@ -372,6 +376,7 @@ def output_files(out: Path, sfx: str) -> list[Path]:
 
 
 def main(argv=None) -> int:
+    """The command ``fpb-env reproduce figures``; returns the exit status."""
     fmt = argparse.RawDescriptionHelpFormatter
     ap = argparse.ArgumentParser(prog="fpb-env reproduce figures", description=__doc__, formatter_class=fmt)
     ap.add_argument("--records", type=Path, default=Path("../shared/records"), help="records")

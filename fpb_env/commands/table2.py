@@ -28,6 +28,7 @@ QUICK_SECONDS = 10.0
 
 
 def parse_args(argv=None) -> argparse.Namespace:
+    """The options of ``fpb-env reproduce table2``."""
     ap = argparse.ArgumentParser(
         prog="fpb-env reproduce table2", description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -53,6 +54,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 def main(argv=None) -> int:
+    """The command ``fpb-env reproduce table2``; returns the exit status."""
     args = parse_args(argv)
     stem = "table2_quick" if args.quick else "table2"
     outputs = [args.out / f"{stem}.json", args.out / f"{stem}.md"]
