@@ -6,9 +6,10 @@
 * :mod:`agents.semi_active` -- classical semi-active laws (Lyapunov bang-bang, clipped-optimal,
   modulated homogeneous friction, displacement trigger, bang-bang bearing friction);
 * :mod:`agents.evaluation` -- runs through the env on fixed records, grid-search tuning;
-* :mod:`agents.compare` -- the ``fpb-env compare`` command.
+* :mod:`agents.compare` -- the ``fpb-env compare`` command (runs, goals, report, figures);
+* :mod:`agents.rl` and :mod:`agents.train` -- RL models and the ``fpb-env train`` command.
 
-torch and stable-baselines3 are imported only by the RL modules.
+torch and stable-baselines3 are imported only by the RL modules (``rl``, ``train``).
 """
 
 from __future__ import annotations

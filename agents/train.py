@@ -200,7 +200,7 @@ def train(args: argparse.Namespace, argv: list[str] | None = None) -> Path:
     model = rl.make_model(args.algo, env, hp, seed=args.seed, device=args.device,
                           tensorboard_log=args.tensorboard_log, verbose=args.verbose)  # fmt: skip
     config = {
-        "command": [sys.executable, *sys.argv] if argv is None else ["train.py", *argv],
+        "command": [sys.executable, *sys.argv] if argv is None else ["fpb-env", "train", *argv],
         "algo": args.algo, "env": args.env, "seed": args.seed, "n_timesteps": n_timesteps,
         "n_envs": n_envs, "vec_env": args.vec_env, "device": args.device,
         "num_threads": torch.get_num_threads(), "hyperparams": hp, "env_kwargs": env_kwargs,
