@@ -32,6 +32,8 @@ from ..semi_active import (
 )  # fmt: skip
 
 DEV, FRI = ev.DEVICE_ENV, ev.FRICTION_ENV
+
+
 @dataclass
 class Spec:
     """A controller of the comparison: ``factory(env, **params)`` on ``env_id``."""
