@@ -141,3 +141,11 @@ def test_compare_mistyped_rl_path_is_an_error(tmp_path):
     p = _run(tmp_path, "compare", "--rl", typo, "--out", str(tmp_path / "o"), "--no-figures")
     _one_line_error(p, "--rl", repr(typo))
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux /proc")
+def test_unwritable_place_is_refused_even_as_root(tmp_path):
+    # /proc refuses new files whatever the permission bits say (root passes os.access)
+    bad = "/proc/fpb_env_test/peaks.json"
+    _one_line_error(_run(tmp_path, "simulate", "--config", "isolated", "--json", bad), "--json", repr(bad),
+                    "not writable")  # fmt: skip

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -27,6 +28,11 @@ def _writable_base(path: Path, option: str, shown: Path) -> None:
         raise UsageError(f"{option} {str(shown)!r}: {str(base)!r} is not a folder")
     if not os.access(base, os.W_OK | os.X_OK):
         raise UsageError(f"{option} {str(shown)!r}: {str(base)!r} is not writable")
+    try:  # permissions can say yes where writing fails (a read-only file system, /proc, root)
+        with tempfile.TemporaryFile(dir=base):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{option} {str(shown)!r}: {str(base)!r} is not writable ({exc.strerror})") from exc
 
 
 def check_output_dir(path: str | Path, option: str = "--out") -> Path:
