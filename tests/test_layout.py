@@ -112,11 +112,6 @@ def test_public_names_importable():
     assert not missing, missing
 
 
-_NOT_YET = [n for n in ("BatchStepper", "load_record") if not hasattr(fpb_env, n)]
-
-
-@pytest.mark.xfail(bool(_NOT_YET), strict=True,
-                   reason=f"{_NOT_YET} not yet exported from fpb_env/__init__.py (the lead adds them)")  # fmt: skip
 def test_batch_stepper_and_load_record_from_fpb_env():
     from fpb_env import BatchStepper, load_record  # noqa: F401
 
