@@ -1,8 +1,14 @@
 """Every numba-compiled (``cache=True``) module of the package, and nothing else.
 
-The cores inline each other across files, but numba keys a cached function by its own file;
-``_guard`` (run first, on the import of this subpackage) keeps the on-disk cache consistent with
-these sources. ``tests/test_layout.py`` fails if a module outside this folder uses ``cache=True``.
+The cores inline each other across files and numba freezes their constants, but numba keys a
+cached function by its own file only. ``_cache.install`` (run first, on the import of this
+subpackage, before any compiled module loads) keys the cache of every function in this folder by
+the digest of all of its sources instead, one cache folder per digest (see ``_cache``).
+``tests/test_layout.py`` fails if a module outside this folder uses ``cache=True``.
 """
 
-from . import _guard  # noqa: F401  (first: before any compiled module of this folder loads)
+from pathlib import Path
+
+from ._cache import install
+
+CACHE = install(Path(__file__).resolve().parent, "fpb_env")

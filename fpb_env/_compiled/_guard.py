@@ -1,4 +1,10 @@
-"""Keep numba's on-disk cache consistent with the package's compiled sources.
+"""The first cache guard (superseded by ``_cache``), kept to clean up its layout.
+
+Since ``_cache`` files every compiled function under a folder named by the digest of all the
+compiled sources, the files this guard managed (``*.nbi``, ``*.nbc`` directly in
+``_compiled/__pycache__`` or in the ``NUMBA_CACHE_DIR`` mirror) are never read again;
+``_cache.CompiledCache.prune`` deletes the in-tree ones on the first compilation. What follows
+is the original description.
 
 Numba keys a cached function by its own source file only (its modification time and size). The
 compiled cores here inline functions from other files: ``kernel._steps`` inlines
@@ -64,6 +70,3 @@ def invalidate_stale_caches(package: Path = PACKAGE) -> bool:
         return removed
     except OSError:
         return False
-
-
-invalidate_stale_caches()  # on import (``fpb_env/__init__`` imports this module first)
