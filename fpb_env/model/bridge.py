@@ -19,17 +19,34 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from . import _validate as check
 from .friction import CoulombFriction, FrictionLaw, MokhaFriction
+
+# Plausible ranges of a real bridge, in SI. Outside them a spec is still built, with a warning
+# naming the field: degenerate values (micrometre spans, a deck of air) assemble into
+# ill-conditioned models whose energy balance fails by orders of magnitude, silently.
+PLAUSIBLE = {
+    "span": (0.5, 5.0e3, "m"),
+    "pier_height": (0.2, 500.0, "m"),
+    "area": (1.0e-4, 1.0e3, "m^2"),
+    "inertia": (1.0e-8, 1.0e4, "m^4"),
+    "elastic_modulus": (1.0e6, 1.0e13, "Pa"),
+    "density": (10.0, 3.0e4, "kg/m^3"),
+    "radius": (0.05, 1.0e3, "m"),
+    "vertical_load": (1.0, 1.0e10, "N"),
+    "weight_ratio": (1.0e-3, 1.0e3, "-"),
+    "gravity": (1.0, 100.0, "m/s^2"),
+}
 
 
 def _positive(name: str, value: float, *, allow_inf: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a number, got {value!r}") from exc
-    if math.isnan(x) or x <= 0.0 or (math.isinf(x) and not allow_inf):
-        raise ValueError(f"{name} must be positive{'' if allow_inf else ' and finite'}, got {value!r}")
-    return x
+    return check.positive(name, value, allow_inf=allow_inf)
+
+
+def _plausible(name: str, key: str, value: float) -> None:
+    low, high, unit = PLAUSIBLE[key]
+    if math.isfinite(value):
+        check.warn_outside(name, value, low, high, unit, "the model may be degenerate")
 
 
 @dataclass(frozen=True)
@@ -56,6 +73,7 @@ class MemberSection:
     def __post_init__(self) -> None:
         for name in ("area", "inertia", "elastic_modulus", "density"):
             object.__setattr__(self, name, _positive(name, getattr(self, name)))
+            _plausible(name, name, getattr(self, name))
 
 
 @dataclass(frozen=True)
@@ -81,13 +99,15 @@ class Bearing:
     vertical_load: float | None = None
 
     def __post_init__(self) -> None:
-        if self.kind not in ("fpb", "pinned"):
+        if not isinstance(self.kind, str) or self.kind not in ("fpb", "pinned"):
             raise ValueError(f"bearing kind must be 'fpb' or 'pinned', got {self.kind!r}")
         object.__setattr__(self, "radius", _positive("radius", self.radius, allow_inf=True))
+        _plausible("radius", "radius", self.radius)
         if not isinstance(self.friction, CoulombFriction | MokhaFriction):
             raise TypeError(f"friction must be CoulombFriction or MokhaFriction, got {self.friction!r}")
         if self.vertical_load is not None:
             object.__setattr__(self, "vertical_load", _positive("vertical_load", self.vertical_load))
+            _plausible("vertical_load", "vertical_load", self.vertical_load)
 
 
 @dataclass(frozen=True)
@@ -116,7 +136,7 @@ class Abutment:
     node_mass: float = 10.0e3
 
     def __post_init__(self) -> None:
-        if self.kind not in ("roller", "hinge", "device"):
+        if not isinstance(self.kind, str) or self.kind not in ("roller", "hinge", "device"):
             raise ValueError(f"abutment kind must be 'roller', 'hinge' or 'device', got {self.kind!r}")
         object.__setattr__(
             self, "stiffness_ratio", _positive("stiffness_ratio", self.stiffness_ratio, allow_inf=True)
@@ -148,11 +168,12 @@ class Damping:
     ratio: float = 0.05
 
     def __post_init__(self) -> None:
-        if self.kind not in ("stiffness", "rayleigh", "modal"):
+        if not isinstance(self.kind, str) or self.kind not in ("stiffness", "rayleigh", "modal"):
             raise ValueError(f"damping kind must be 'stiffness', 'rayleigh' or 'modal', got {self.kind!r}")
         for name in ("beta", "alpha", "ratio"):
-            x = float(getattr(self, name))
-            if not math.isfinite(x) or x < 0.0:
+            value = getattr(self, name)
+            x = check.number(f"damping {name}", value)
+            if x < 0.0:
                 raise ValueError(f"damping {name} must be non-negative and finite, got {x!r}")
             object.__setattr__(self, name, x)
 
@@ -212,6 +233,15 @@ class BridgeSpec:
     name: str = ""
 
     def __post_init__(self) -> None:
+        for name in ("spans", "pier_heights", "bearings"):
+            if isinstance(getattr(self, name), str | bytes) or not hasattr(getattr(self, name), "__iter__"):
+                raise TypeError(f"{name} must be a sequence, got {getattr(self, name)!r}")
+        for name, cls in (("deck", MemberSection), ("pier", MemberSection), ("left_abutment", Abutment),
+                          ("right_abutment", Abutment), ("damping", Damping)):  # fmt: skip
+            if not isinstance(getattr(self, name), cls):
+                raise TypeError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+        if not all(isinstance(b, Bearing) for b in self.bearings):
+            raise TypeError(f"bearings must hold Bearing objects, got {self.bearings!r}")
         spans = tuple(_positive(f"spans[{i}]", s) for i, s in enumerate(self.spans))
         if len(spans) < 1:
             raise ValueError("spans must hold at least one span length")
@@ -227,16 +257,43 @@ class BridgeSpec:
         object.__setattr__(self, "bearings", tuple(self.bearings))
         object.__setattr__(self, "weight_ratio", _positive("weight_ratio", self.weight_ratio))
         object.__setattr__(self, "gravity", _positive("gravity", self.gravity))
+        object.__setattr__(self, "scale_bearing_loads", check.boolean("scale_bearing_loads", self.scale_bearing_loads))
+        object.__setattr__(self, "name", check.text("name", self.name))
         for name in ("elements_per_span", "elements_per_pier"):
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
                 raise ValueError(f"{name} must be a positive integer, got {n!r}")
-        if self.mass_model not in ("consistent", "lumped"):
+        self._check_size()
+        for i, x in enumerate(spans):
+            _plausible(f"spans[{i}]", "span", x)
+        for i, x in enumerate(heights):
+            _plausible(f"pier_heights[{i}]", "pier_height", x)
+        _plausible("weight_ratio", "weight_ratio", self.weight_ratio)
+        _plausible("gravity", "gravity", self.gravity)
+        if not isinstance(self.mass_model, str) or self.mass_model not in ("consistent", "lumped"):
             raise ValueError(f"mass_model must be 'consistent' or 'lumped', got {self.mass_model!r}")
-        if self.ground_load not in ("free", "complete"):
+        if not isinstance(self.ground_load, str) or self.ground_load not in ("free", "complete"):
             raise ValueError(f"ground_load must be 'free' or 'complete', got {self.ground_load!r}")
         if not heights and self.left_abutment.kind == "roller" and self.right_abutment.kind == "roller":
             raise ValueError("a single span on two rollers has no horizontal support")
+
+    def _check_size(self) -> None:
+        """Refuse a mesh whose dense state-space matrices would exceed the memory budget.
+
+        About two DOFs per node (a translation and a rotation), a state of twice that, and some
+        ten dense matrices of the (state + inputs) size during discretisation [bytes].
+        """
+        from ..sim.limits import format_bytes, max_bytes
+
+        n_elem = len(self.spans) * self.elements_per_span + len(self.pier_heights) * self.elements_per_pier
+        n_state = 4.0 * (n_elem + 1)
+        need = 10.0 * 8.0 * n_state**2
+        if need > max_bytes():
+            raise ValueError(
+                f"elements_per_span = {self.elements_per_span!r} and elements_per_pier = "
+                f"{self.elements_per_pier!r} make about {n_state:.0f} states, whose matrices would need "
+                f"{format_bytes(need)}, over the limit of {format_bytes(max_bytes())} (FPB_ENV_MAX_BYTES)"
+            )
 
     @property
     def n_piers(self) -> int:

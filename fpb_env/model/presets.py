@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from . import _validate as check
 from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
 from .friction import CoulombFriction, FrictionLaw, MokhaFriction
 
@@ -75,10 +76,12 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
     if unknown:
         raise TypeError(f"paper_bridge() got unknown override(s) {sorted(unknown)}; known: {sorted(_OVERRIDES)}")
     variant = overrides.get("variant", "identified")
-    if variant not in VARIANTS:
+    if not isinstance(variant, str) or variant not in VARIANTS:
         raise ValueError(f"variant must be one of {sorted(VARIANTS)}, got {variant!r}")
     v = VARIANTS[variant]
     friction: FrictionLaw | str = overrides.get("friction", v["friction"])
+    if not isinstance(friction, str | CoulombFriction | MokhaFriction):
+        raise TypeError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
     if friction == "mokha":
         friction = VARIANTS["identified"]["friction"] if variant == "coulomb" else v["friction"]
     elif friction == "coulomb":
@@ -87,11 +90,12 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
         raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
     gravity = overrides.get("gravity", GRAVITY)
     load = overrides.get("vertical_load", W_SUPERSTRUCTURE / 2)
-    load = None if load == "static" else load
-    radius = overrides.get("radius", v["radius"])
+    load = None if isinstance(load, str) and load == "static" else check.positive("vertical_load", load)
+    radius = check.positive("radius", overrides.get("radius", v["radius"]), allow_inf=True)
     kind = "pinned" if configuration == "conventional" else "fpb"
     bearings = tuple(Bearing(kind, radius, friction, load) for _ in range(2))
-    gamma = overrides.get("abutment_stiffness_ratio", math.inf)
+    gamma = check.positive("abutment_stiffness_ratio", overrides.get("abutment_stiffness_ratio", math.inf),
+                           allow_inf=True)  # fmt: skip
     if gamma != math.inf and configuration not in ("hinged", "device"):
         raise ValueError(
             f"abutment_stiffness_ratio applies to the 'hinged' or 'device' configuration, got {configuration!r}"
@@ -103,14 +107,19 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
         left = Abutment(
             "device",
             stiffness_ratio=gamma,
-            device_capacity=overrides.get("device_capacity", DEVICE_CAPACITY),
-            node_mass=overrides.get("abutment_node_mass", 10.0e3),
+            device_capacity=check.positive("device_capacity", overrides.get("device_capacity", DEVICE_CAPACITY)),
+            node_mass=check.positive("abutment_node_mass", overrides.get("abutment_node_mass", 10.0e3)),
         )
     damping = overrides.get("damping", v["beta"])
     if not isinstance(damping, Damping):
-        damping = Damping("stiffness", beta=damping)
-    h = overrides.get("pier_height", 8.0)
-    spans = tuple(overrides.get("spans", v["spans"]))
+        damping = Damping("stiffness", beta=check.number("damping", damping, low=0.0))
+    h = overrides.get("pier_height", 8.0)  # checked by BridgeSpec, as pier_heights[i]
+    spans = overrides.get("spans", v["spans"])
+    if isinstance(spans, str | bytes) or not hasattr(spans, "__iter__"):
+        raise TypeError(f"spans must be a sequence of span lengths [m], got {spans!r}")
+    spans = tuple(spans)
+    if len(spans) < 1:
+        raise ValueError(f"spans must hold at least one span length, got {spans!r}")
     return BridgeSpec(
         spans=spans,
         deck=DECK,

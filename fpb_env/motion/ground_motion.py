@@ -13,6 +13,7 @@ new :class:`GroundMotion`; a record is never modified in place.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +44,10 @@ class GroundMotion:
     metadata: dict[str, Any] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
+        kind = getattr(np.asarray(self.acceleration), "dtype", np.dtype(float)).kind
+        if kind in "bcMmSUV":  # bools, complex numbers, dates, strings: not accelerations
+            raise TypeError(f"acceleration must be real numbers [m/s^2], got an array of dtype "
+                            f"{np.asarray(self.acceleration).dtype}")  # fmt: skip
         try:
             acc = np.array(self.acceleration, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -60,17 +65,28 @@ class GroundMotion:
                 f"acceleration of ground motion {self.name!r} has a non-finite value "
                 f"{acc[i]!r} at sample {i}"
             )
+        if isinstance(self.dt, bool | np.bool_):
+            raise TypeError(f"dt must be a number, got {self.dt!r}")
         try:
             dt = float(self.dt)
         except (TypeError, ValueError) as exc:
             raise TypeError(f"dt must be a number, got {self.dt!r}") from exc
         if not np.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be positive and finite, got {self.dt!r}")
+        if not np.isfinite((acc.size - 1) * dt):
+            raise ValueError(f"dt = {self.dt!r} s over {acc.size} samples gives an infinite duration")
+        if self.metadata is not None and not isinstance(self.metadata, Mapping):
+            raise TypeError(f"metadata must be a mapping or None, got {self.metadata!r}")
         acc.setflags(write=False)
         object.__setattr__(self, "acceleration", acc)
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "name", str(self.name))
         object.__setattr__(self, "metadata", dict(self.metadata) if self.metadata else {})
+
+    def __reduce__(self):
+        """Pickle through the constructor, so that an unpickled record is validated and frozen
+        again (the default would restore a writable array)."""
+        return (type(self), (np.array(self.acceleration), self.dt, self.name, dict(self.metadata or {})))
 
     # --- basic properties -------------------------------------------------------------
     @property
@@ -268,6 +284,8 @@ class GroundMotion:
 
 def _positive(name: str, value: float) -> float:
     """``value`` as a float, or ValueError naming ``name`` if it is not finite and > 0."""
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a positive finite number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:

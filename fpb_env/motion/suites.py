@@ -103,7 +103,9 @@ class GroundMotionSuite:
         rng : numpy.random.Generator
             Randomness (same seed, same split). Both parts keep the suite's order.
         """
-        f = float(fraction)
+        from ..model import _validate as check
+
+        f = check.number("fraction", fraction)
         if not (0.0 < f < 1.0):
             raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
         if len(self) < 2:

@@ -59,6 +59,8 @@ OMEGA_F_RATIO = 0.1  # [-] omega_f / omega_g
 
 
 def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> float:
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -71,11 +73,28 @@ def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = Fal
     return v
 
 
-def _n_samples(duration: float, dt: float) -> int:
-    n = int(math.floor(duration / dt + 1e-9)) + 1
+SAMPLE_BYTES = 16 * 8  # [bytes] the generators' work arrays per sample (noise, filter, envelope basis)
+
+
+def _n_samples(duration: float, dt: float, extra: float = 0.0) -> int:
+    """Samples of a record of ``duration`` at ``dt`` (refused past the memory budget, with
+    ``extra`` warm-up samples counted)."""
+    from ..sim.limits import check_buffers
+
+    steps = duration / dt + 1e-9
+    check_buffers(steps + 1.0 + extra, SAMPLE_BYTES, dt=dt, duration=duration, what="the synthetic record")
+    n = int(math.floor(steps)) + 1
     if n < 2:
         raise ValueError(f"duration={duration!r} s must be at least dt={dt!r} s")
     return n
+
+
+def _pga(pga_g: Any) -> float:
+    """The target PGA [m/s^2] of ``pga_g`` [g] (> 0, finite in m/s^2 too)."""
+    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    if not math.isfinite(target):
+        raise ValueError(f"pga_g must be finite in m/s^2, got {pga_g!r}")
+    return target
 
 
 def _check_rng(rng: Any) -> np.random.Generator:
@@ -222,11 +241,15 @@ def kanai_tajimi(
         Acceleration [m/s^2] with the parameters in ``metadata``.
     """
     _check_rng(rng)
-    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    target = _pga(pga_g)
     dt_ = _num("dt", dt)
     dur = _num("duration", duration)
     n = _n_samples(dur, dt_)
-    if site not in SITE_PRESETS:
+    if not isinstance(baseline_correction, bool | np.bool_):
+        raise TypeError(f"baseline_correction must be a bool, got {baseline_correction!r}")
+    if name is not None and not isinstance(name, str):
+        raise TypeError(f"name must be a string or None, got {name!r}")
+    if not isinstance(site, str) or site not in SITE_PRESETS:
         raise ValueError(f"site must be one of {sorted(SITE_PRESETS)}, got {site!r}")
     wg = _num("omega_g", SITE_PRESETS[site]["omega_g"] if omega_g is None else omega_g)
     zg = _num("zeta_g", SITE_PRESETS[site]["zeta_g"] if zeta_g is None else zeta_g)
@@ -247,7 +270,12 @@ def kanai_tajimi(
 
     bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
     # warm-up so the filter output is stationary when the record starts
-    n_warm = int(math.ceil(5.0 / min(zg * wg, zf * wf) / dt_))
+    warm = 5.0 / min(zg * wg, zf * wf) / dt_
+    if not warm < 1e12:  # a vanishing filter damping: the filter never settles
+        raise ValueError(f"zeta_g * omega_g = {zg * wg!r} and zeta_f * omega_f = {zf * wf!r} [1/s] are too "
+                         "small: the filters' warm-up would be endless")  # fmt: skip
+    _n_samples(dur, dt_, extra=warm)
+    n_warm = int(math.ceil(warm))
     w = rng.standard_normal(n_warm + n)
     y = signal.lfilter(bd, ad, w)[n_warm:]
     env, basis, m = _envelope_basis(n, dt_, t1, t2, c)
@@ -313,7 +341,7 @@ def near_fault_pulse(
     GroundMotion
         Acceleration [m/s^2]; ``metadata`` has the pulse parameters.
     """
-    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    target = _pga(pga_g)
     tp = _num("period", period)
     g = _num("gamma", gamma)
     if g <= 1.0:

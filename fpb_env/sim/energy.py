@@ -39,10 +39,23 @@ class EnergyTerms:
 
     @property
     def residual(self) -> float:
-        """max_t |input - (kinetic + strain + damping + friction)| / max_t |input| [-]."""
-        bal = self.input - (self.kinetic + self.strain + self.damping + self.friction)
-        top = np.max(np.abs(self.input))
-        return float(np.max(np.abs(bal)) / top) if top > 0 else 0.0
+        """max_t |input - (kinetic + strain + damping + friction)| / max_t |input| [-].
+
+        NaN if any energy term is NaN and inf if one overflowed: a balance that could not be
+        computed is never reported as met. 0 only when no energy entered and none appeared.
+        """
+        terms = (self.input, self.kinetic, self.strain, self.damping, self.friction)
+        with np.errstate(over="ignore", invalid="ignore"):
+            bal = self.input - (self.kinetic + self.strain + self.damping + self.friction)
+            if any(np.isnan(t).any() for t in terms) or np.isnan(bal).any():
+                return float("nan")
+            if any(np.isinf(t).any() for t in terms) or np.isinf(bal).any():
+                return float("inf")
+            top = float(np.max(np.abs(self.input)))
+            worst = float(np.max(np.abs(bal)))
+            if top > 0.0:
+                return worst / top  # may overflow to inf for a tiny input: still not 0
+            return 0.0 if worst == 0.0 else float("inf")
 
 
 @single_blas
