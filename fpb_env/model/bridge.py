@@ -176,6 +176,10 @@ class Damping:
             if x < 0.0:
                 raise ValueError(f"damping {name} must be non-negative and finite, got {x!r}")
             object.__setattr__(self, name, x)
+        # beyond these, C overwhelms K and M: overdamped in every mode, and exp(A dt) overflows
+        check.warn_outside("damping beta", self.beta, 0.0, 1.0, "s", "the model may be degenerate")
+        check.warn_outside("damping alpha", self.alpha, 0.0, 100.0, "1/s", "the model may be degenerate")
+        check.warn_outside("damping ratio", self.ratio, 0.0, 1.0, "-", "the model may be degenerate")
 
 
 @dataclass(frozen=True)

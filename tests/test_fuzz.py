@@ -1,0 +1,463 @@
+"""Property-based fuzzing of every front door: specs, records, simulate, envs, actions, the CLI.
+
+Every draw must end in a ``ValueError`` or ``TypeError`` whose message names the offending
+argument (for single-argument draws), or in a finite result. A crash, a hang (a per-draw alarm),
+another exception type, a NaN, or an allocation past ``FPB_ENV_MAX_BYTES`` (set to 256M here)
+fails the draw.
+
+Budgets: the ``ci`` hypothesis profile (the default here) keeps the file well under a minute on
+a warm cache; ``-m expensive`` runs the ``*_long`` variants with many more examples. Outcome
+counts (draws, refusals by class, finite results) are gathered in :data:`COUNTS` and printed by
+the last test (visible with ``-s``) and written to ``$FPB_FUZZ_COUNTS`` (JSON) if set.
+
+Draws whose buffers would exceed the memory budget are only run where the front end already
+calls ``sim.limits.check_buffers`` (the size guards land on the core branch); elsewhere they are
+counted as ``skipped_unguarded`` rather than risking the machine's memory.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import inspect
+import io
+import json
+import math
+import os
+import signal
+import warnings
+from collections import Counter
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import fpb_env
+from fpb_env import GroundMotion, paper_bridge
+from fpb_env.motion.synthetic import default_motion
+from fpb_env.sim import simulator as _simulator
+
+settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True, database=None,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                                 HealthCheck.filter_too_much])  # fmt: skip
+settings.register_profile("long", max_examples=300, deadline=None, database=None,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
+                                                 HealthCheck.filter_too_much])  # fmt: skip
+CI = settings.get_profile(os.environ.get("FPB_FUZZ_PROFILE", "ci"))
+LONG = settings.get_profile("long")
+BUDGET = 256 * 2**20  # [bytes] FPB_ENV_MAX_BYTES in these tests
+ALARM_S = 60  # [s] one draw longer than this is a hang
+COUNTS: Counter = Counter()
+XFAIL_CORE = pytest.mark.xfail(strict=False, reason="fixed on branch core/split (env/simulate guards)")
+SIMULATE_GUARDED = "check_buffers" in inspect.getsource(_simulator)
+
+
+def _emit_counts() -> dict:
+    summary = dict(sorted(COUNTS.items()))
+    print("\nfuzz counts:", json.dumps(summary, indent=1))
+    path = os.environ.get("FPB_FUZZ_COUNTS")
+    if path:
+        with open(path, "w") as f:
+            json.dump(summary, f, indent=1)
+    return summary
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _summary():
+    """Emit the counts when the module ends, whichever tests (or markers) ran."""
+    yield
+    _emit_counts()
+
+
+@pytest.fixture(autouse=True)
+def _budget(monkeypatch):
+    monkeypatch.setenv("FPB_ENV_MAX_BYTES", "256M")
+
+
+@contextlib.contextmanager
+def alarm(seconds: int = ALARM_S):
+    """Fail a draw that runs longer than ``seconds`` (a hang) instead of blocking CI."""
+
+    def handler(signum, frame):
+        raise TimeoutError(f"draw took longer than {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def finite(x) -> bool:
+    """True if every number in ``x`` (arrays, dicts, tuples, scalars) is finite."""
+    if isinstance(x, dict):
+        return all(finite(v) for v in x.values())
+    if isinstance(x, list | tuple):
+        return all(finite(v) for v in x)
+    if isinstance(x, np.ndarray) and x.dtype.kind in "fc":
+        return bool(np.all(np.isfinite(x)))
+    if isinstance(x, float | np.floating):
+        return math.isfinite(x)
+    return True
+
+
+def outcome(area: str, fn, names: tuple[str, ...] = ()):
+    """Run one draw; count and check how it ends (see the module docstring)."""
+    COUNTS["draws"] += 1
+    COUNTS[f"draws:{area}"] += 1
+    try:
+        with alarm(), warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            result = fn()
+    except (ValueError, TypeError) as exc:
+        if type(exc) not in (ValueError, TypeError):
+            COUNTS[f"other:{type(exc).__name__}"] += 1
+            raise AssertionError(f"{area}: a {type(exc).__name__} subclass, not a plain refusal: {exc}") from exc
+        COUNTS[f"refused:{type(exc).__name__}"] += 1
+        if names:
+            assert any(n in str(exc) for n in names), f"{area}: the message does not name {names}: {exc}"
+        return None
+    except SystemExit as exc:  # argparse's refusal of a bad command line
+        COUNTS["refused:SystemExit"] += 1
+        assert exc.code in (0, 2), f"{area}: exit code {exc.code!r}"
+        return None
+    except Exception as exc:
+        COUNTS[f"other:{type(exc).__name__}"] += 1
+        raise
+    assert finite(result), f"{area}: non-finite result {result!r}"
+    COUNTS["finite"] += 1
+    return result
+
+
+# --- strategies -----------------------------------------------------------------------------
+EXTREME = st.sampled_from([0.0, -0.0, -1.0, 1e-300, 1e-12, 1e-6, 1e6, 1e12, 1e300, math.inf, -math.inf,
+                           math.nan, 5e-324])  # fmt: skip
+NUMBER = st.one_of(st.floats(allow_nan=True, allow_infinity=True), EXTREME, st.integers(-10**20, 10**20))
+JUNK = st.one_of(st.text(max_size=5), st.booleans(), st.none(), st.lists(st.floats(), max_size=3),
+                 st.just(object()), st.just({"a": 1}))  # fmt: skip
+VALUE = st.one_of(NUMBER, JUNK)
+OVERRIDES = {
+    "radius": st.floats(0.05, 100.0), "weight_ratio": st.floats(0.1, 10.0),
+    "scale_bearing_loads": st.booleans(), "vertical_load": st.floats(1e5, 1e8),
+    "elements_per_span": st.integers(1, 3), "elements_per_pier": st.integers(1, 3),
+    "mass_model": st.sampled_from(["consistent", "lumped"]), "damping": st.floats(0.0, 0.01),
+    "ground_load": st.sampled_from(["free", "complete"]), "pier_height": st.floats(2.0, 40.0),
+    "gravity": st.floats(5.0, 15.0), "friction": st.sampled_from(["mokha", "coulomb"]),
+    "variant": st.sampled_from(["identified", "round_values", "coulomb"]),
+    "spans": st.lists(st.floats(5.0, 100.0), min_size=1, max_size=4).map(tuple),
+}  # fmt: skip
+CONFIG = st.sampled_from(["conventional", "isolated", "hinged", "device"])
+
+
+@functools.lru_cache(maxsize=4)
+def short_record(seed: int = 0, duration: float = 1.0) -> GroundMotion:
+    return default_motion(seed).truncated(duration)
+
+
+def run_simulate(bridge, record, **kwargs):
+    r = fpb_env.simulate(bridge, record, **kwargs)
+    return (r.displacement, r.velocity, r.friction_force, r.peaks())
+
+
+# --- specs ---------------------------------------------------------------------------------
+def _spec_one_bad(data, simulate: bool = False):
+    config = data.draw(CONFIG, label="configuration")
+    key = data.draw(st.sampled_from(sorted(OVERRIDES)), label="override")
+    value = data.draw(VALUE, label="value")
+    names = ("pier_height",) if key == "pier_height" else (key,)
+    spec = outcome("spec", lambda: paper_bridge(config, **{key: value}), names)
+    if spec is not None and simulate:
+        outcome("spec-simulate", lambda: run_simulate(spec, short_record()))
+
+
+def _spec_many_good(data):
+    config = data.draw(CONFIG, label="configuration")
+    keys = data.draw(st.sets(st.sampled_from(sorted(OVERRIDES)), max_size=4), label="keys")
+    over = {k: data.draw(OVERRIDES[k], label=k) for k in sorted(keys)}
+    spec = outcome("spec", lambda: paper_bridge(config, **over))
+    if spec is not None:
+        outcome("spec-simulate", lambda: run_simulate(spec, short_record()))
+
+
+def _spec_field(data):
+    import dataclasses
+
+    base = paper_bridge(data.draw(CONFIG, label="configuration"))
+    field = data.draw(st.sampled_from(["spans", "pier_heights", "weight_ratio", "gravity", "scale_bearing_loads",
+                                       "elements_per_span", "mass_model", "name", "deck", "damping"]),
+                      label="field")  # fmt: skip
+    value = data.draw(VALUE, label="value")
+    outcome("BridgeSpec", lambda: dataclasses.replace(base, **{field: value}), (field,))
+
+
+@given(st.data())
+@CI
+def test_spec_single_bad_override(data):
+    _spec_one_bad(data)
+
+
+@given(st.data())
+@CI
+def test_spec_good_overrides_simulate_finite(data):
+    _spec_many_good(data)
+
+
+@XFAIL_CORE
+@given(st.data())
+@CI
+def test_spec_extreme_override_simulates_finite_or_refuses(data):
+    _spec_one_bad(data, simulate=True)
+
+
+@given(st.data())
+@CI
+def test_bridgespec_field(data):
+    _spec_field(data)
+
+
+# --- records -------------------------------------------------------------------------------
+ACC = st.one_of(
+    st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=0, max_size=40),
+    st.lists(st.floats(-1e300, 1e300), min_size=2, max_size=40),
+    st.lists(st.sampled_from([0.0, 1e300, -1e300, 5e-324]), min_size=2, max_size=10),
+    JUNK,
+)
+DT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), EXTREME, JUNK)
+
+
+def _record(data):
+    acc = data.draw(ACC, label="acceleration")
+    dt = data.draw(DT, label="dt")
+    gm = outcome("GroundMotion", lambda: GroundMotion(acc, dt, "fuzz"), ("acceleration", "dt"))
+    if gm is not None:
+        outcome("GroundMotion-props", lambda: (gm.pga, gm.duration, gm.time[-1]))
+        factor = data.draw(VALUE, label="factor")
+        outcome("GroundMotion.scaled", lambda: gm.scaled(factor).pga, ("factor", "acceleration"))
+
+
+@given(st.data())
+@CI
+def test_ground_motion(data):
+    _record(data)
+
+
+def _synthetic(data):
+    from fpb_env.motion import synthetic
+
+    name = data.draw(st.sampled_from(["pga_g", "duration", "dt", "omega_g", "zeta_g", "site",
+                                      "baseline_correction"]), label="argument")  # fmt: skip
+    value = data.draw(VALUE, label="value")
+    kw = {"duration": 2.0, "dt": 0.01, name: value}
+    outcome("kanai_tajimi", lambda: synthetic.kanai_tajimi(np.random.default_rng(0), **kw).acceleration, (name,))
+
+
+@given(st.data())
+@CI
+def test_synthetic(data):
+    _synthetic(data)
+
+
+# --- simulate -------------------------------------------------------------------------------
+def _simulate(data):
+    key = data.draw(st.sampled_from(["dt", "method", "capacity", "duration", "initial_state", "linear",
+                                     "record"]), label="argument")  # fmt: skip
+    value = data.draw(st.one_of(VALUE, st.lists(NUMBER, min_size=1, max_size=8).map(np.array)), label="value")
+    record = short_record()
+    kw = {}
+    if key == "record":
+        acc = data.draw(st.lists(st.floats(-1e300, 1e300), min_size=2, max_size=30), label="acc")
+        record = GroundMotion(acc, data.draw(st.floats(1e-3, 0.05), label="record_dt"), "fuzz")
+    else:
+        kw[key] = value
+    if not SIMULATE_GUARDED and key in ("dt", "duration"):
+        try:
+            dt = float(kw.get("dt", 0.01))
+            dur = float(kw.get("duration", record.duration))
+            steps = dur / dt
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+            steps = 0.0
+        if not steps < 1e6:
+            COUNTS["skipped_unguarded"] += 1
+            assume(False)
+    names = (key,) if key != "record" else ()
+    outcome("simulate", lambda: run_simulate(paper_bridge("isolated"), record, **kw), names)
+
+
+@XFAIL_CORE
+@given(st.data())
+@CI
+def test_simulate_arguments(data):
+    _simulate(data)
+
+
+# --- envs and actions -----------------------------------------------------------------------
+ENV_IDS = ("fpb_env/FPBBridge-v0", "fpb_env/FPBBridgeFriction-v0", "fpb_env/FPBBridgeCombined-v0")
+ENV_ARGS = ["control_dt", "dt", "obs_noise_std", "pga_range_g", "synthetic_duration", "tail_duration",
+            "friction_multiplier_range", "actuator_tau", "rate_limit", "weight_shear", "disp_scale",
+            "displacement_capacity", "per_bearing", "observation", "method", "bridge", "synthetic_site",
+            "termination_penalty"]  # fmt: skip
+SMALL_ENV = {"synthetic_duration": 1.0, "tail_duration": 0.2}
+
+
+def _env_rollout(env_id, kw, actions):
+    env = gym.make(env_id, **{**SMALL_ENV, **kw})
+    try:
+        obs, info = env.reset(seed=0)
+        out = [obs]
+        for a in actions:
+            obs, r, term, trunc, info = env.step(a)
+            out += [obs, float(r)]
+            if term or trunc:
+                break
+        return out
+    finally:
+        env.close()
+
+
+def _env(data):
+    env_id = data.draw(st.sampled_from(ENV_IDS), label="id")
+    key = data.draw(st.sampled_from(ENV_ARGS), label="argument")
+    value = data.draw(st.one_of(VALUE, st.tuples(NUMBER, NUMBER)), label="value")
+    if key in ("control_dt", "dt", "synthetic_duration", "tail_duration"):
+        try:
+            steps = float(SMALL_ENV.get(key, 1.0) if key not in ("control_dt", "dt") else 1.2) / float(value)
+        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+            steps = 0.0
+        if key in ("synthetic_duration", "tail_duration"):
+            try:
+                steps = float(value) / 0.005
+            except (TypeError, ValueError, OverflowError):
+                steps = 0.0
+        if not steps < 1e6 and "check_buffers" not in inspect.getsource(fpb_env.envs.bridge_env):
+            COUNTS["skipped_unguarded"] += 1
+            assume(False)
+    outcome(f"env:{key}", lambda: _env_rollout(env_id, {key: value}, [np.zeros(1, np.float32)] * 0), (key,))
+
+
+ACTION = st.one_of(
+    st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=0, max_size=4).map(
+        lambda v: np.array(v, dtype=np.float32)),
+    st.sampled_from([np.nan, np.inf, -np.inf, 1e30, -1e30, 0.5]).map(lambda x: np.array([x], np.float32)),
+    st.sampled_from([np.nan, np.inf, 1e30]).map(lambda x: np.full(3, x)),
+    JUNK,
+)
+
+
+def _actions(data):
+    env_id = data.draw(st.sampled_from(ENV_IDS), label="id")
+    actions = data.draw(st.lists(ACTION, min_size=1, max_size=3), label="actions")
+    outcome("env-actions", lambda: _env_rollout(env_id, {}, actions), ("action",))
+
+
+@XFAIL_CORE
+@given(st.data())
+@CI
+def test_env_arguments(data):
+    _env(data)
+
+
+@XFAIL_CORE
+@given(st.data())
+@CI
+def test_env_actions(data):
+    _actions(data)
+
+
+# --- the CLI ---------------------------------------------------------------------------------
+def _cli(data, tmp_path):
+    from fpb_env.cli import main
+
+    argv = ["simulate", "--config", data.draw(st.sampled_from(["isolated", "hinged", "bogus"]), label="config")]
+    flag = data.draw(st.sampled_from(["--dt", "--pga-g", "--seed", "--record", "--json", "--method"]), label="flag")
+    raw = data.draw(st.one_of(NUMBER.map(str), st.text(max_size=6), st.sampled_from(
+        [str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null", "-1", "nan", "1e-9"])), label="value")
+    argv += [flag, raw]
+    if flag == "--dt" and not SIMULATE_GUARDED:
+        try:
+            steps = 20.0 / float(raw)
+        except (ValueError, ZeroDivisionError, OverflowError):
+            steps = 0.0
+        if not steps < 1e6:
+            COUNTS["skipped_unguarded"] += 1
+            assume(False)
+    if flag == "--json":
+        argv[-1] = str(tmp_path / "out.json") if raw.isalnum() else raw
+    buf = io.StringIO()
+
+    def call():
+        with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(io.StringIO()):
+            code = main(argv)
+        assert code in (0, 2), code
+        assert "nan" not in buf.getvalue().lower(), buf.getvalue()
+        return float(code)
+
+    outcome("cli", call, (flag.lstrip("-").replace("-", "_"), flag))
+
+
+@XFAIL_CORE
+@given(data=st.data())
+@CI
+def test_cli(data, tmp_path):
+    _cli(data, tmp_path)
+
+
+# --- longer runs (``-m expensive``) ----------------------------------------------------------
+@pytest.mark.expensive
+@given(st.data())
+@LONG
+def test_spec_long(data):
+    _spec_one_bad(data)
+    _spec_many_good(data)
+    _spec_field(data)
+
+
+@pytest.mark.expensive
+@XFAIL_CORE
+@given(st.data())
+@LONG
+def test_spec_simulate_long(data):
+    _spec_one_bad(data, simulate=True)
+    _spec_many_good(data)
+    _spec_field(data)
+
+
+@pytest.mark.expensive
+@given(st.data())
+@LONG
+def test_records_long(data):
+    _record(data)
+    _synthetic(data)
+
+
+@pytest.mark.expensive
+@XFAIL_CORE
+@given(st.data())
+@LONG
+def test_simulate_long(data):
+    _simulate(data)
+
+
+@pytest.mark.expensive
+@XFAIL_CORE
+@given(st.data())
+@settings(LONG, max_examples=60)
+def test_env_long(data):
+    _env(data)
+    _actions(data)
+
+
+@pytest.mark.expensive
+@XFAIL_CORE
+@given(data=st.data())
+@LONG
+def test_cli_long(data, tmp_path):
+    _cli(data, tmp_path)
+
+
+def test_zz_fuzz_summary():
+    """No draw so far ran out of memory (the counts themselves are emitted at module end)."""
+    assert COUNTS.get("other:MemoryError", 0) == 0
