@@ -284,7 +284,14 @@ def _simulate(data):
             COUNTS["skipped_unguarded"] += 1
             assume(False)
     names = (key,) if key != "record" else ()
-    outcome("simulate", lambda: run_simulate(paper_bridge("isolated"), record, **kw), names)
+
+    def call():
+        out = run_simulate(paper_bridge("isolated"), record, **kw)
+        if key == "dt" and float(kw["dt"]) > record.duration:
+            raise AssertionError(f"dt = {kw['dt']!r} s longer than the record ({record.duration} s) was accepted")
+        return out
+
+    outcome("simulate", call, names)
 
 
 @XFAIL_CORE
@@ -343,14 +350,35 @@ ACTION = st.one_of(
         lambda v: np.array(v, dtype=np.float32)),
     st.sampled_from([np.nan, np.inf, -np.inf, 1e30, -1e30, 0.5]).map(lambda x: np.array([x], np.float32)),
     st.sampled_from([np.nan, np.inf, 1e30]).map(lambda x: np.full(3, x)),
+    st.sampled_from([(1, 1), (2,), (0,), (1, 2), (2, 1), (3,)]).map(lambda s: np.zeros(s, np.float32)),
     JUNK,
 )
+
+
+def _checked_rollout(env_id, kw, actions):
+    """A rollout that also fails if the env accepts an action of the wrong shape."""
+    env = gym.make(env_id, **{**SMALL_ENV, **kw})
+    try:
+        obs, info = env.reset(seed=0)
+        out = [obs]
+        shape = env.action_space.shape
+        for a in actions:
+            wrong = np.shape(a) != shape
+            obs, r, term, trunc, info = env.step(a)
+            if wrong:
+                raise AssertionError(f"an action of shape {np.shape(a)} was accepted for {shape}: {a!r}")
+            out += [obs, float(r)]
+            if term or trunc:
+                break
+        return out
+    finally:
+        env.close()
 
 
 def _actions(data):
     env_id = data.draw(st.sampled_from(ENV_IDS), label="id")
     actions = data.draw(st.lists(ACTION, min_size=1, max_size=3), label="actions")
-    outcome("env-actions", lambda: _env_rollout(env_id, {}, actions), ("action",))
+    outcome("env-actions", lambda: _checked_rollout(env_id, {}, actions), ("action",))
 
 
 @XFAIL_CORE

@@ -159,3 +159,31 @@ def test_specs_round_trip_pickle_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         back.weight_ratio = 2.0
     assert pickle.loads(pickle.dumps(MokhaFriction(0.05, 0.03, 1.0))) == MokhaFriction(0.05, 0.03, 1.0)
+
+
+def test_check_wired_into_stepper_does_not_recurse(monkeypatch, short):
+    """The lead's one-line wiring (``check_energy_balance(self.model)`` in ``Stepper.__init__``)."""
+    from fpb_env.sim import checks, simulator
+
+    calls = []
+    original = simulator.Stepper.__init__
+
+    def init(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        calls.append(checks.check_energy_balance(self.model))
+
+    monkeypatch.setattr(simulator.Stepper, "__init__", init)
+    spec = paper_bridge("isolated", radius=0.9123)  # a spec not checked before
+    r = fpb_env.simulate(spec, short)
+    assert np.isfinite(r.displacement).all()
+    assert len(calls) == 2 and math.isnan(calls[0]) and calls[1] < 1e-6  # the check's own run, then ours
+    fpb_env.simulate(spec, short)
+    assert calls[2] == calls[1]  # cached by the spec
+
+
+def test_simulation_result_round_trips_pickle(short):
+    r = fpb_env.simulate(paper_bridge("isolated"), short)
+    back = pickle.loads(pickle.dumps(r))
+    assert np.array_equal(back.displacement, r.displacement) and back.peaks() == r.peaks()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        back.dt = 0.02

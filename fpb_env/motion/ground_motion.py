@@ -200,7 +200,7 @@ class GroundMotion:
         float
             ``t(hi) - t(lo)`` [s], each time linearly interpolated on the Husid curve.
         """
-        lo_f, hi_f = float(lo), float(hi)
+        lo_f, hi_f = _real("lo", lo), _real("hi", hi)
         if not (0.0 <= lo_f < hi_f <= 1.0):
             raise ValueError(f"need 0 <= lo < hi <= 1, got lo={lo!r}, hi={hi!r}")
         cum = self._cumulative_arias()
@@ -242,6 +242,9 @@ class GroundMotion:
         when it is a multiple of ``dt``). No anti-alias filter is applied when down-sampling.
         """
         new_dt = _positive("dt", dt)
+        from ..sim.limits import check_buffers
+
+        check_buffers(self.duration / new_dt + 1.0, 3 * 8, dt=new_dt, duration=self.duration, what="resample(dt)")
         n = int(np.floor(self.duration / new_dt + 1e-9)) + 1
         if n < 2:
             raise ValueError(
@@ -253,9 +256,12 @@ class GroundMotion:
 
     def with_tail(self, seconds: float) -> GroundMotion:
         """Zeros appended for ``seconds`` [s] (rounded up to whole steps) of free vibration."""
-        s = float(seconds)
+        s = _real("seconds", seconds)
         if not np.isfinite(s) or s < 0.0:
             raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
+        from ..sim.limits import check_buffers
+
+        check_buffers(s / self.dt + self.n_samples, 8, dt=self.dt, duration=s, what="the free-vibration tail (seconds)")
         n = int(np.ceil(s / self.dt - 1e-9))
         acc = np.concatenate([self.acceleration, np.zeros(n)])
         tail = float((self.metadata or {}).get("tail_s", 0.0)) + n * self.dt
@@ -273,13 +279,23 @@ class GroundMotion:
 
     def truncated(self, t_end: float) -> GroundMotion:
         """The samples at times <= ``t_end`` [s] (needs ``t_end >= dt``; beyond the end: all)."""
-        t = float(t_end)
+        t = _real("t_end", t_end)
         if not np.isfinite(t) or t < self.dt * (1.0 - 1e-9):
             raise ValueError(
                 f"t_end must be finite and >= dt={self.dt!r} s (2 samples), got {t_end!r}"
             )
         n = min(int(np.floor(t / self.dt + 1e-9)) + 1, self.n_samples)
         return self._derived(self.acceleration[:n], self.dt)
+
+
+def _real(name: str, value: Any) -> float:
+    """``value`` as a float (NaN and inf allowed: the caller checks the range)."""
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a number, got {value!r}") from exc
 
 
 def _positive(name: str, value: float) -> float:

@@ -60,6 +60,8 @@ class ResponseSpectrum:
 
 
 def _check_periods(periods: np.ndarray | float) -> np.ndarray:
+    if np.asarray(periods).dtype.kind not in "iuf":  # strings, bools, objects: not periods
+        raise TypeError(f"periods must be real numbers [s], got {periods!r}")
     p = np.atleast_1d(np.array(periods, dtype=float))
     if p.ndim != 1 or p.size == 0:
         raise ValueError(f"periods must be a non-empty 1-D array, got shape {p.shape}")
@@ -69,7 +71,9 @@ def _check_periods(periods: np.ndarray | float) -> np.ndarray:
 
 
 def _check_damping(damping: float) -> float:
-    z = float(damping)
+    from ..model import _validate as check
+
+    z = check.number("damping", damping)
     if not np.isfinite(z) or z < 0.0:
         raise ValueError(f"damping must be finite and >= 0, got {damping!r}")
     return z
@@ -123,7 +127,12 @@ def oscillator_displacement(
     if np.any(p <= 0.0):
         raise ValueError(f"periods must be > 0 for response histories, got {periods!r}")
     zeta = _check_damping(damping)
+    if not isinstance(gm, GroundMotion):
+        raise TypeError(f"gm must be a GroundMotion, got {type(gm).__name__}")
+    from ..sim.limits import check_buffers
+
     acc = gm.acceleration
+    check_buffers(p.size * acc.size, 8, dt=gm.dt, duration=gm.duration, what=f"{p.size} oscillator histories")
     num, den, zi = _filters(2.0 * np.pi / p, zeta, gm.dt)
     out = np.empty((p.size, acc.size))
     for k in range(p.size):

@@ -13,6 +13,7 @@ Units: SI; the residual is relative (``max |E_input - E_stored - E_dissipated| /
 from __future__ import annotations
 
 import math
+import threading
 import warnings
 import weakref
 
@@ -24,7 +25,9 @@ CHECK_DURATION = 2.0  # [s]
 CHECK_AMPLITUDE = 1.0  # [m/s^2]
 CHECK_OMEGA = 2.0 * math.pi  # [rad/s] 1 Hz: near the isolated periods of bridges
 _results: dict[int, float] = {}  # id(model) -> residual, dropped when the model is collected
-_running = False  # the check's own simulate() must not check again
+_by_spec: dict = {}  # BridgeSpec -> residual: equal specs assemble to equal models
+_MAX_SPECS = 256
+_state = threading.local()  # .running: the check's own simulate() must not check again
 
 
 def suspect_fields(spec) -> list[str]:
@@ -63,8 +66,8 @@ def check_energy_balance(bridge, *, tolerance: float = RESIDUAL_TOLERANCE, dt: f
     Parameters
     ----------
     bridge : BridgeSpec or StructuralModel
-        The bridge. A ``StructuralModel``'s result is cached on the object (a spec is assembled,
-        and cached by equality of the spec).
+        The bridge. The result is cached by the spec (equal specs assemble to equal models) and,
+        for a model without a spec, by the model object.
     tolerance : float
         Largest acceptable relative residual [-].
     dt : float
@@ -84,19 +87,26 @@ def check_energy_balance(bridge, *, tolerance: float = RESIDUAL_TOLERANCE, dt: f
         If the residual exceeds ``tolerance`` or is not finite; the message names the spec fields
         outside their plausible range (the likely cause).
     """
-    global _running
     from ..model.assembly import StructuralModel, assemble
     from ..motion.synthetic import harmonic
 
+    spec = bridge.spec if isinstance(bridge, StructuralModel) else bridge
+    try:
+        spec_key = (spec, tolerance, dt, method) if spec is not None else None
+        hash(spec_key)
+    except TypeError:
+        spec_key = None
+    if spec_key is not None and spec_key in _by_spec:
+        return _by_spec[spec_key]
     model = bridge if isinstance(bridge, StructuralModel) else assemble(bridge)
     key = id(model)
     if key in _results:
         return _results[key]
-    if _running:
+    if getattr(_state, "running", False):
         return float("nan")
     from .simulator import simulate
 
-    _running = True
+    _state.running = True
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")  # the check's own run says nothing but its verdict
@@ -105,9 +115,13 @@ def check_energy_balance(bridge, *, tolerance: float = RESIDUAL_TOLERANCE, dt: f
     except (ValueError, FloatingPointError, np.linalg.LinAlgError):
         residual = float("nan")
     finally:
-        _running = False
+        _state.running = False
     _results[key] = residual
     weakref.finalize(model, _results.pop, key, None)
+    if spec_key is not None:
+        if len(_by_spec) >= _MAX_SPECS:
+            _by_spec.pop(next(iter(_by_spec)))
+        _by_spec[spec_key] = residual
     if not residual <= tolerance:
         fields = suspect_fields(model.spec)
         cause = ("suspect parameters: " + ", ".join(fields)) if fields else (
