@@ -216,3 +216,28 @@ def test_read_only_install_imports_with_one_warning():
             if p.is_dir():
                 p.chmod(0o755)
         shutil.rmtree(base, ignore_errors=True)
+
+
+def test_the_package_kernels_use_the_digest_folder():
+    from numba.core import caching
+
+    from fpb_env._compiled import CACHE, linalg
+
+    assert CACHE.digest == _cache.digest_of(_cache.source_hashes(CACHE.package))
+    assert caching.CacheImpl._locator_classes[0].__name__ == "DigestLocator"
+    locator = linalg._mul._cache._impl.locator
+    assert type(locator).__name__ == "DigestLocator"
+    assert Path(locator.get_cache_path()) == CACHE.folder
+    assert CACHE.folder.name == CACHE.digest[: _cache.DIGEST_CHARS]
+
+
+def test_user_code_keeps_numba_default_locators(tmp_path, monkeypatch):
+    import importlib
+
+    (tmp_path / "user_mod_fpb_test.py").write_text("from numba import njit\n\n@njit(cache=True)\ndef g(x):\n"
+                                                   "    return x + 1\n")  # fmt: skip
+    monkeypatch.syspath_prepend(str(tmp_path))
+    mod = importlib.import_module("user_mod_fpb_test")
+    locator = mod.g._cache._impl.locator
+    assert type(locator).__name__ != "DigestLocator"
+    assert str(tmp_path) in locator.get_cache_path()  # numba's in-tree __pycache__
