@@ -79,8 +79,14 @@ def run_child(root: Path, edit=None, **env) -> tuple[float, str]:
 def test_edit_during_a_compile_is_never_served(tmp_path):
     pkg = make_tiny(tmp_path)
     consts = pkg / "_compiled" / "consts.py"
-    # process A imported MU_ITERS = 1; a git pull lands while it compiles
-    a, err_a = run_child(tmp_path, edit=lambda: consts.write_text("MU_ITERS = 2\n"))
+    def pull_and_import():
+        # a git pull lands while process A (which imported MU_ITERS = 1) compiles, and another
+        # process imports the new sources before A saves (with the first guard, that import
+        # re-stamped the cache folder, so A's stale kernels were then served as fresh)
+        consts.write_text("MU_ITERS = 2\n")
+        subprocess.run([sys.executable, "-c", "import tinypkg"], env=_env(tmp_path), cwd=tmp_path, check=True)
+
+    a, err_a = run_child(tmp_path, edit=pull_and_import)
     assert a == 2.0  # A runs the code it imported
     assert err_a.count(NOTICE) == 1  # cold: said once
     b, err_b = run_child(tmp_path)  # a new process imports the new sources
