@@ -187,3 +187,12 @@ def test_simulation_result_round_trips_pickle(short):
     assert np.array_equal(back.displacement, r.displacement) and back.peaks() == r.peaks()
     with pytest.raises(dataclasses.FrozenInstanceError):
         back.dt = 0.02
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"omega_g": 5e-324}, "omega_g"), ({"omega_g": 1e300}, "omega_g"), ({"zeta_g": 1e300}, "zeta_g"),
+    ({"omega_g": 0.00390625}, "omega_g"), ({"omega_f": 1e6}, "omega_f"),
+])  # fmt: skip
+def test_kanai_tajimi_filter_extremes_are_named(kw, name):
+    with pytest.raises(ValueError, match=name):
+        synthetic.kanai_tajimi(np.random.default_rng(0), duration=2.0, **kw)

@@ -253,8 +253,16 @@ def kanai_tajimi(
         raise ValueError(f"site must be one of {sorted(SITE_PRESETS)}, got {site!r}")
     wg = _num("omega_g", SITE_PRESETS[site]["omega_g"] if omega_g is None else omega_g)
     zg = _num("zeta_g", SITE_PRESETS[site]["zeta_g"] if zeta_g is None else zeta_g)
-    wf = _num("omega_f", OMEGA_F_RATIO * wg if omega_f is None else omega_f)
+    wf = _num("omega_f" if omega_f is not None else "omega_f (omega_g / 10)",
+              OMEGA_F_RATIO * wg if omega_f is None else omega_f)  # fmt: skip
     zf = _num("zeta_f", ZETA_F_DEFAULT if zeta_f is None else zeta_f)
+    for label, w in (("omega_g", wg), ("omega_f", wf)):
+        if w * dt_ > math.pi:  # above the Nyquist frequency of the record: not representable
+            raise ValueError(f"{label} = {w!r} rad/s is above the Nyquist frequency pi/dt = {math.pi / dt_!r} "
+                             f"rad/s of dt = {dt_!r} s")  # fmt: skip
+    for label, z in (("zeta_g", zg), ("zeta_f", zf)):
+        if z > 100.0:  # the filter is then a pure lag: overdamped beyond any site model
+            raise ValueError(f"{label} must be at most 100, got {z!r}")
     if envelope is None:
         t1, t2, c = _default_envelope(n * dt_ - dt_)
     else:
@@ -268,13 +276,24 @@ def kanai_tajimi(
         if t2 < t1:
             raise ValueError(f"envelope needs t1 <= t2, got t1={t1!r}, t2={t2!r}")
 
-    bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
+    try:
+        bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
+    except (np.linalg.LinAlgError, ValueError, OverflowError):
+        bd = ad = np.array([np.nan])
+    if not (np.all(np.isfinite(bd)) and np.all(np.isfinite(ad))):
+        raise ValueError(f"the Clough-Penzien filter of omega_g = {wg!r}, zeta_g = {zg!r}, omega_f = {wf!r}, "
+                         f"zeta_f = {zf!r} at dt = {dt_!r} s cannot be discretised (non-finite coefficients)")
     # warm-up so the filter output is stationary when the record starts
     warm = 5.0 / min(zg * wg, zf * wf) / dt_
     if not warm < 1e12:  # a vanishing filter damping: the filter never settles
         raise ValueError(f"zeta_g * omega_g = {zg * wg!r} and zeta_f * omega_f = {zf * wf!r} [1/s] are too "
                          "small: the filters' warm-up would be endless")  # fmt: skip
-    _n_samples(dur, dt_, extra=warm)
+    try:
+        _n_samples(dur, dt_, extra=warm)
+    except ValueError as exc:  # name the parameters that make the warm-up long
+        raise ValueError(f"the filters' warm-up of 5 / min(zeta_g * omega_g, zeta_f * omega_f) = {warm * dt_:.4g} s "
+                         f"(omega_g = {wg!r}, zeta_g = {zg!r}, omega_f = {wf!r}, zeta_f = {zf!r}) is too long: "
+                         f"{exc}") from None  # fmt: skip
     n_warm = int(math.ceil(warm))
     w = rng.standard_normal(n_warm + n)
     y = signal.lfilter(bd, ad, w)[n_warm:]
