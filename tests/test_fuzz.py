@@ -71,6 +71,29 @@ def _summary():
     _emit_counts()
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _memory_ceiling():
+    """Cap the address space (current size + 4 GiB) while this module runs, so that a draw that
+    allocates past the budget fails with MemoryError instead of waking the OOM killer."""
+    try:
+        import resource
+
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        with open("/proc/self/statm") as f:
+            vm = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except (ImportError, OSError, ValueError):
+        yield
+        return
+    limit = vm + 4 * 2**30
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
 @pytest.fixture(autouse=True)
 def _budget(monkeypatch):
     monkeypatch.setenv("FPB_ENV_MAX_BYTES", "256M")
@@ -331,7 +354,9 @@ def _env(data):
     value = data.draw(st.one_of(VALUE, st.tuples(NUMBER, NUMBER)), label="value")
     if key in ("control_dt", "dt", "synthetic_duration", "tail_duration"):
         try:
-            steps = float(SMALL_ENV.get(key, 1.0) if key not in ("control_dt", "dt") else 1.2) / float(value)
+            steps = 1.2 / float(value)
+            if key == "control_dt":  # substeps of 5 ms each
+                steps = max(steps, float(value) / 0.005)
         except (TypeError, ValueError, ZeroDivisionError, OverflowError):
             steps = 0.0
         if key in ("synthetic_duration", "tail_duration"):
@@ -472,9 +497,16 @@ def test_simulate_long(data):
 @pytest.mark.expensive
 @XFAIL_CORE
 @given(st.data())
-@settings(LONG, max_examples=60)
-def test_env_long(data):
+@settings(LONG, max_examples=100)
+def test_env_arguments_long(data):
     _env(data)
+
+
+@pytest.mark.expensive
+@XFAIL_CORE
+@given(st.data())
+@settings(LONG, max_examples=100)
+def test_env_actions_long(data):
     _actions(data)
 
 

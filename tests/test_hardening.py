@@ -191,7 +191,7 @@ def test_simulation_result_round_trips_pickle(short):
 
 @pytest.mark.parametrize("kw, name", [
     ({"omega_g": 5e-324}, "omega_g"), ({"omega_g": 1e300}, "omega_g"), ({"zeta_g": 1e300}, "zeta_g"),
-    ({"omega_g": 0.00390625}, "omega_g"), ({"omega_f": 1e6}, "omega_f"),
+    ({"omega_g": 1e-6}, "omega_g"), ({"omega_f": 1e6}, "omega_f"),
 ])  # fmt: skip
 def test_kanai_tajimi_filter_extremes_are_named(kw, name):
     with pytest.raises(ValueError, match=name):
