@@ -245,11 +245,13 @@ def test_bridgespec_field(data):
 # --- records -------------------------------------------------------------------------------
 ACC = st.one_of(
     st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=0, max_size=40),
+    st.lists(st.floats(-100.0, 100.0), min_size=2, max_size=40),
+    st.integers(2, 30).map(lambda n: np.linspace(-1.0, 1.0, n)),
     st.lists(st.floats(-1e300, 1e300), min_size=2, max_size=40),
     st.lists(st.sampled_from([0.0, 1e300, -1e300, 5e-324]), min_size=2, max_size=10),
     JUNK,
 )
-DT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), EXTREME, JUNK)
+DT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), EXTREME, JUNK, st.floats(1e-4, 1.0))
 
 
 def _record(data):
@@ -427,7 +429,7 @@ def _cli(data, tmp_path):
     argv = ["simulate", "--config", data.draw(st.sampled_from(["isolated", "hinged", "bogus"]), label="config")]
     flag = data.draw(st.sampled_from(["--dt", "--pga-g", "--seed", "--record", "--json", "--method"]), label="flag")
     raw = data.draw(st.one_of(NUMBER.map(str), st.text(max_size=6), st.sampled_from(
-        [str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null", "-1", "nan", "1e-9"])), label="value")
+        [str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null", "-1", "nan", "1e-9", "100", "30"])), label="value")
     argv += [flag, raw]
     if flag == "--dt" and not SIMULATE_GUARDED:
         try:
@@ -439,6 +441,8 @@ def _cli(data, tmp_path):
             assume(False)
     if flag == "--json":
         argv[-1] = str(tmp_path / "out.json") if raw.isalnum() else raw
+    if data.draw(st.booleans(), label="--overwrite"):
+        argv.append("--overwrite")
     buf = io.StringIO()
 
     def call():
@@ -446,6 +450,8 @@ def _cli(data, tmp_path):
             code = main(argv)
         assert code in (0, 2), code
         assert "nan" not in buf.getvalue().lower(), buf.getvalue()
+        if flag == "--dt" and code == 0 and float(raw) > 20.0:  # the default record lasts 20 s
+            raise AssertionError(f"--dt {raw} longer than the record was accepted")
         return float(code)
 
     outcome("cli", call, (flag.lstrip("-").replace("-", "_"), flag))
