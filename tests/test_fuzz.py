@@ -254,10 +254,15 @@ ACC = st.one_of(
 DT = st.one_of(st.floats(allow_nan=True, allow_infinity=True), EXTREME, JUNK, st.floats(1e-4, 1.0))
 
 
+GOOD_ACC = st.lists(st.floats(-1e300, 1e300), min_size=2, max_size=40)
+
+
 def _record(data):
-    acc = data.draw(ACC, label="acceleration")
-    dt = data.draw(DT, label="dt")
-    gm = outcome("GroundMotion", lambda: GroundMotion(acc, dt, "fuzz"), ("acceleration", "dt"))
+    bad = data.draw(st.sampled_from(["acceleration", "dt", "none"]), label="bad argument")
+    acc = data.draw(ACC if bad == "acceleration" else GOOD_ACC, label="acceleration")
+    dt = data.draw(DT if bad == "dt" else st.floats(1e-4, 1.0), label="dt")
+    names = (bad,) if bad != "none" else ()
+    gm = outcome("GroundMotion", lambda: GroundMotion(acc, dt, "fuzz"), names)
     if gm is not None:
         outcome("GroundMotion-props", lambda: (gm.pga, gm.duration, gm.time[-1]))
         factor = data.draw(VALUE, label="factor")
