@@ -14,7 +14,6 @@ import fpb_env
 from fpb_env import Bearing, BridgeSpec, CoulombFriction, Damping, GroundMotion, MokhaFriction, paper_bridge
 from fpb_env.motion import synthetic
 from fpb_env.motion.synthetic import default_motion
-from fpb_env.sim.checks import check_energy_balance
 from fpb_env.sim.energy import EnergyTerms
 
 
@@ -42,6 +41,8 @@ def test_residual_of_non_finite_terms(bad, expect):
 
 
 def test_degenerate_bridge_warns_with_the_suspect_fields():
+    from fpb_env.sim.checks import check_energy_balance
+
     with pytest.warns(UserWarning, match=r"spans\[0\]"):
         spec = paper_bridge("isolated", spans=(1e-6, 1e-6, 1e-6))
     with pytest.warns(UserWarning, match=r"energy balance .* fails.*suspect parameters: spans\[0\] = 1e-06"):
@@ -50,6 +51,8 @@ def test_degenerate_bridge_warns_with_the_suspect_fields():
 
 
 def test_sound_bridge_passes_the_check_once_and_is_cached():
+    from fpb_env.sim.checks import check_energy_balance
+
     model = fpb_env.assemble(paper_bridge("isolated"))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
