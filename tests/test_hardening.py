@@ -199,3 +199,12 @@ def test_simulation_result_round_trips_pickle(short):
 def test_kanai_tajimi_filter_extremes_are_named(kw, name):
     with pytest.raises(ValueError, match=name):
         synthetic.kanai_tajimi(np.random.default_rng(0), duration=2.0, **kw)
+
+
+@pytest.mark.parametrize("name, value", [("pier_height", 1e-300), ("pier_height", 5.6e102), ("pier_height", 1e7),
+                                         ("spans", (1e-9, 30.0, 30.0)), ("spans", (30.0, 1e7, 30.0)),
+                                         ("weight_ratio", 8.4e301)])  # fmt: skip
+def test_lengths_beyond_float64_assembly_are_refused(name, value):
+    # found by the fuzz suite: a ZeroDivisionError, an OverflowError, an asymmetric matrix
+    with pytest.raises(ValueError, match=name):
+        paper_bridge("conventional", **{name: value})

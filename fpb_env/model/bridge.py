@@ -39,8 +39,24 @@ PLAUSIBLE = {
 }
 
 
+# Hard limits of a member length [m]: beyond them the element matrices (terms in L^-3 ... L^3)
+# lose their digits in float64 and the assembly fails (a zero division, an overflow, an asymmetric
+# matrix), so such a length is refused, not warned about.
+LENGTH_LIMITS = (1.0e-6, 1.0e6)
+WEIGHT_RATIO_LIMITS = (1.0e-6, 1.0e6)  # [-] the same reason: the mass matrix overflows near 1e300
+
+
 def _positive(name: str, value: float, *, allow_inf: bool = False) -> float:
     return check.positive(name, value, allow_inf=allow_inf)
+
+
+def _length(name: str, value: float) -> float:
+    x = check.positive(name, value)
+    low, high = LENGTH_LIMITS
+    if not low <= x <= high:
+        raise ValueError(f"{name} = {value!r} m is outside [{low:g}, {high:g}] m, beyond what the float64 assembly "
+                         "of the member matrices supports")  # fmt: skip
+    return x
 
 
 def _plausible(name: str, key: str, value: float) -> None:
@@ -246,10 +262,10 @@ class BridgeSpec:
                 raise TypeError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
         if not all(isinstance(b, Bearing) for b in self.bearings):
             raise TypeError(f"bearings must hold Bearing objects, got {self.bearings!r}")
-        spans = tuple(_positive(f"spans[{i}]", s) for i, s in enumerate(self.spans))
+        spans = tuple(_length(f"spans[{i}]", s) for i, s in enumerate(self.spans))
         if len(spans) < 1:
             raise ValueError("spans must hold at least one span length")
-        heights = tuple(_positive(f"pier_heights[{i}]", h) for i, h in enumerate(self.pier_heights))
+        heights = tuple(_length(f"pier_heights[{i}]", h) for i, h in enumerate(self.pier_heights))
         if len(heights) != len(spans) - 1:
             raise ValueError(
                 f"pier_heights must have len(spans) - 1 = {len(spans) - 1} entries, got {len(heights)}"
@@ -260,6 +276,9 @@ class BridgeSpec:
         object.__setattr__(self, "pier_heights", heights)
         object.__setattr__(self, "bearings", tuple(self.bearings))
         object.__setattr__(self, "weight_ratio", _positive("weight_ratio", self.weight_ratio))
+        if not WEIGHT_RATIO_LIMITS[0] <= self.weight_ratio <= WEIGHT_RATIO_LIMITS[1]:
+            raise ValueError(f"weight_ratio = {self.weight_ratio!r} is outside {list(WEIGHT_RATIO_LIMITS)}: the deck "
+                             "mass it scales would not assemble in float64")  # fmt: skip
         object.__setattr__(self, "gravity", _positive("gravity", self.gravity))
         object.__setattr__(self, "scale_bearing_loads", check.boolean("scale_bearing_loads", self.scale_bearing_loads))
         object.__setattr__(self, "name", check.text("name", self.name))
