@@ -444,8 +444,9 @@ def _cli(data, tmp_path):
         if not steps < 1e6:
             COUNTS["skipped_unguarded"] += 1
             assume(False)
-    if flag == "--json":
-        argv[-1] = str(tmp_path / "out.json") if raw.isalnum() else raw
+    if flag == "--json":  # only inside tmp_path (or the sampled special paths): never the working tree
+        special = {str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null"}
+        argv[-1] = raw if raw in special else str(tmp_path / (raw.replace("/", "_").replace("\0", "_") or "empty"))
     if data.draw(st.booleans(), label="--overwrite"):
         argv.append("--overwrite")
     buf = io.StringIO()
@@ -465,7 +466,8 @@ def _cli(data, tmp_path):
 @XFAIL_CORE
 @given(data=st.data())
 @CI
-def test_cli(data, tmp_path):
+def test_cli(data, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a relative path drawn for --json or --record stays in tmp_path
     _cli(data, tmp_path)
 
 
@@ -525,7 +527,8 @@ def test_env_actions_long(data):
 @XFAIL_CORE
 @given(data=st.data())
 @LONG
-def test_cli_long(data, tmp_path):
+def test_cli_long(data, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # a relative path drawn for --json or --record stays in tmp_path
     _cli(data, tmp_path)
 
 
