@@ -13,6 +13,7 @@ new :class:`GroundMotion`; a record is never modified in place.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +44,10 @@ class GroundMotion:
     metadata: dict[str, Any] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
+        kind = getattr(np.asarray(self.acceleration), "dtype", np.dtype(float)).kind
+        if kind in "bcMmSUV":  # bools, complex numbers, dates, strings: not accelerations
+            raise TypeError(f"acceleration must be real numbers [m/s^2], got an array of dtype "
+                            f"{np.asarray(self.acceleration).dtype}")  # fmt: skip
         try:
             acc = np.array(self.acceleration, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -60,17 +65,28 @@ class GroundMotion:
                 f"acceleration of ground motion {self.name!r} has a non-finite value "
                 f"{acc[i]!r} at sample {i}"
             )
+        if isinstance(self.dt, bool | np.bool_):
+            raise TypeError(f"dt must be a number, got {self.dt!r}")
         try:
             dt = float(self.dt)
         except (TypeError, ValueError) as exc:
             raise TypeError(f"dt must be a number, got {self.dt!r}") from exc
         if not np.isfinite(dt) or dt <= 0.0:
             raise ValueError(f"dt must be positive and finite, got {self.dt!r}")
+        if not np.isfinite((acc.size - 1) * dt):
+            raise ValueError(f"dt = {self.dt!r} s over {acc.size} samples gives an infinite duration")
+        if self.metadata is not None and not isinstance(self.metadata, Mapping):
+            raise TypeError(f"metadata must be a mapping or None, got {self.metadata!r}")
         acc.setflags(write=False)
         object.__setattr__(self, "acceleration", acc)
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "name", str(self.name))
         object.__setattr__(self, "metadata", dict(self.metadata) if self.metadata else {})
+
+    def __reduce__(self):
+        """Pickle through the constructor, so that an unpickled record is validated and frozen
+        again (the default would restore a writable array)."""
+        return (type(self), (np.array(self.acceleration), self.dt, self.name, dict(self.metadata or {})))
 
     # --- basic properties -------------------------------------------------------------
     @property
@@ -184,7 +200,7 @@ class GroundMotion:
         float
             ``t(hi) - t(lo)`` [s], each time linearly interpolated on the Husid curve.
         """
-        lo_f, hi_f = float(lo), float(hi)
+        lo_f, hi_f = _real("lo", lo), _real("hi", hi)
         if not (0.0 <= lo_f < hi_f <= 1.0):
             raise ValueError(f"need 0 <= lo < hi <= 1, got lo={lo!r}, hi={hi!r}")
         cum = self._cumulative_arias()
@@ -226,6 +242,9 @@ class GroundMotion:
         when it is a multiple of ``dt``). No anti-alias filter is applied when down-sampling.
         """
         new_dt = _positive("dt", dt)
+        from ..sim.limits import check_buffers
+
+        check_buffers(self.duration / new_dt + 1.0, 3 * 8, dt=new_dt, duration=self.duration, what="resample(dt)")
         n = int(np.floor(self.duration / new_dt + 1e-9)) + 1
         if n < 2:
             raise ValueError(
@@ -237,9 +256,12 @@ class GroundMotion:
 
     def with_tail(self, seconds: float) -> GroundMotion:
         """Zeros appended for ``seconds`` [s] (rounded up to whole steps) of free vibration."""
-        s = float(seconds)
+        s = _real("seconds", seconds)
         if not np.isfinite(s) or s < 0.0:
             raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
+        from ..sim.limits import check_buffers
+
+        check_buffers(s / self.dt + self.n_samples, 8, dt=self.dt, duration=s, what="the free-vibration tail (seconds)")
         n = int(np.ceil(s / self.dt - 1e-9))
         acc = np.concatenate([self.acceleration, np.zeros(n)])
         tail = float((self.metadata or {}).get("tail_s", 0.0)) + n * self.dt
@@ -257,7 +279,7 @@ class GroundMotion:
 
     def truncated(self, t_end: float) -> GroundMotion:
         """The samples at times <= ``t_end`` [s] (needs ``t_end >= dt``; beyond the end: all)."""
-        t = float(t_end)
+        t = _real("t_end", t_end)
         if not np.isfinite(t) or t < self.dt * (1.0 - 1e-9):
             raise ValueError(
                 f"t_end must be finite and >= dt={self.dt!r} s (2 samples), got {t_end!r}"
@@ -266,8 +288,20 @@ class GroundMotion:
         return self._derived(self.acceleration[:n], self.dt)
 
 
+def _real(name: str, value: Any) -> float:
+    """``value`` as a float (NaN and inf allowed: the caller checks the range)."""
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be a number, got {value!r}") from exc
+
+
 def _positive(name: str, value: float) -> float:
     """``value`` as a float, or ValueError naming ``name`` if it is not finite and > 0."""
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a positive finite number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError) as exc:

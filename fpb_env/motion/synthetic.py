@@ -59,6 +59,8 @@ OMEGA_F_RATIO = 0.1  # [-] omega_f / omega_g
 
 
 def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> float:
+    if isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):
@@ -71,11 +73,28 @@ def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = Fal
     return v
 
 
-def _n_samples(duration: float, dt: float) -> int:
-    n = int(math.floor(duration / dt + 1e-9)) + 1
+SAMPLE_BYTES = 16 * 8  # [bytes] the generators' work arrays per sample (noise, filter, envelope basis)
+
+
+def _n_samples(duration: float, dt: float, extra: float = 0.0) -> int:
+    """Samples of a record of ``duration`` at ``dt`` (refused past the memory budget, with
+    ``extra`` warm-up samples counted)."""
+    from ..sim.limits import check_buffers
+
+    steps = duration / dt + 1e-9
+    check_buffers(steps + 1.0 + extra, SAMPLE_BYTES, dt=dt, duration=duration, what="the synthetic record")
+    n = int(math.floor(steps)) + 1
     if n < 2:
         raise ValueError(f"duration={duration!r} s must be at least dt={dt!r} s")
     return n
+
+
+def _pga(pga_g: Any) -> float:
+    """The target PGA [m/s^2] of ``pga_g`` [g] (> 0, finite in m/s^2 too)."""
+    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    if not math.isfinite(target):
+        raise ValueError(f"pga_g must be finite in m/s^2, got {pga_g!r}")
+    return target
 
 
 def _check_rng(rng: Any) -> np.random.Generator:
@@ -222,16 +241,28 @@ def kanai_tajimi(
         Acceleration [m/s^2] with the parameters in ``metadata``.
     """
     _check_rng(rng)
-    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    target = _pga(pga_g)
     dt_ = _num("dt", dt)
     dur = _num("duration", duration)
     n = _n_samples(dur, dt_)
-    if site not in SITE_PRESETS:
+    if not isinstance(baseline_correction, bool | np.bool_):
+        raise TypeError(f"baseline_correction must be a bool, got {baseline_correction!r}")
+    if name is not None and not isinstance(name, str):
+        raise TypeError(f"name must be a string or None, got {name!r}")
+    if not isinstance(site, str) or site not in SITE_PRESETS:
         raise ValueError(f"site must be one of {sorted(SITE_PRESETS)}, got {site!r}")
     wg = _num("omega_g", SITE_PRESETS[site]["omega_g"] if omega_g is None else omega_g)
     zg = _num("zeta_g", SITE_PRESETS[site]["zeta_g"] if zeta_g is None else zeta_g)
-    wf = _num("omega_f", OMEGA_F_RATIO * wg if omega_f is None else omega_f)
+    wf = _num("omega_f" if omega_f is not None else "omega_f (omega_g / 10)",
+              OMEGA_F_RATIO * wg if omega_f is None else omega_f)  # fmt: skip
     zf = _num("zeta_f", ZETA_F_DEFAULT if zeta_f is None else zeta_f)
+    for label, w in (("omega_g", wg), ("omega_f", wf)):
+        if w * dt_ > math.pi:  # above the Nyquist frequency of the record: not representable
+            raise ValueError(f"{label} = {w!r} rad/s is above the Nyquist frequency pi/dt = {math.pi / dt_!r} "
+                             f"rad/s of dt = {dt_!r} s")  # fmt: skip
+    for label, z in (("zeta_g", zg), ("zeta_f", zf)):
+        if z > 100.0:  # the filter is then a pure lag: overdamped beyond any site model
+            raise ValueError(f"{label} must be at most 100, got {z!r}")
     if envelope is None:
         t1, t2, c = _default_envelope(n * dt_ - dt_)
     else:
@@ -245,9 +276,25 @@ def kanai_tajimi(
         if t2 < t1:
             raise ValueError(f"envelope needs t1 <= t2, got t1={t1!r}, t2={t2!r}")
 
-    bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
+    try:
+        bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
+    except (np.linalg.LinAlgError, ValueError, OverflowError):
+        bd = ad = np.array([np.nan])
+    if not (np.all(np.isfinite(bd)) and np.all(np.isfinite(ad))):
+        raise ValueError(f"the Clough-Penzien filter of omega_g = {wg!r}, zeta_g = {zg!r}, omega_f = {wf!r}, "
+                         f"zeta_f = {zf!r} at dt = {dt_!r} s cannot be discretised (non-finite coefficients)")
     # warm-up so the filter output is stationary when the record starts
-    n_warm = int(math.ceil(5.0 / min(zg * wg, zf * wf) / dt_))
+    warm = 5.0 / min(zg * wg, zf * wf) / dt_
+    if not warm < 1e12:  # a vanishing filter damping: the filter never settles
+        raise ValueError(f"zeta_g * omega_g = {zg * wg!r} and zeta_f * omega_f = {zf * wf!r} [1/s] are too "
+                         "small: the filters' warm-up would be endless")  # fmt: skip
+    try:
+        _n_samples(dur, dt_, extra=warm)
+    except ValueError as exc:  # name the parameters that make the warm-up long
+        raise ValueError(f"the filters' warm-up of 5 / min(zeta_g * omega_g, zeta_f * omega_f) = {warm * dt_:.4g} s "
+                         f"(omega_g = {wg!r}, zeta_g = {zg!r}, omega_f = {wf!r}, zeta_f = {zf!r}) is too long: "
+                         f"{exc}") from None  # fmt: skip
+    n_warm = int(math.ceil(warm))
     w = rng.standard_normal(n_warm + n)
     y = signal.lfilter(bd, ad, w)[n_warm:]
     env, basis, m = _envelope_basis(n, dt_, t1, t2, c)
@@ -313,7 +360,7 @@ def near_fault_pulse(
     GroundMotion
         Acceleration [m/s^2]; ``metadata`` has the pulse parameters.
     """
-    target = _num("pga_g", pga_g) * STANDARD_GRAVITY
+    target = _pga(pga_g)
     tp = _num("period", period)
     g = _num("gamma", gamma)
     if g <= 1.0:
