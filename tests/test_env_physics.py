@@ -39,8 +39,9 @@ def run_constant(env: FPBBridgeEnv, gm: GroundMotion, action) -> tuple[list, dic
 def multipliers(env: FPBBridgeEnv, action) -> np.ndarray:
     """The constant capacity multipliers of a constant action (no lag, no rate limit)."""
     a = np.broadcast_to(np.asarray(action, dtype=np.float32).astype(float), (env.n_act,))
-    level = np.where(env._ctrl >= 0, 0.5 * (a[np.maximum(env._ctrl, 0)] + 1.0), 0.0)
-    return np.where(env._ctrl >= 0, env._lo + level * (env._hi - env._lo), env._lo)
+    amap = env.core.action_map
+    level = np.where(amap.ctrl >= 0, 0.5 * (a[np.maximum(amap.ctrl, 0)] + 1.0), 0.0)
+    return np.where(amap.ctrl >= 0, amap.lo + level * (amap.hi - amap.lo), amap.lo)
 
 
 CONSTANT = [

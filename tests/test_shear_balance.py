@@ -111,9 +111,7 @@ def test_all_stuck_fast_path_equals_the_active_set_solve(config, kobe):
     for fast in (True, False):
         st = Stepper(paper_bridge(config), 0.005, max_block=n)
         if not fast:
-            mats = list(st._mats)
-            mats[12] = np.zeros((0, mats[12].shape[1]))  # K
-            st._mats = tuple(mats)
+            st.step_model = st.step_model._replace(K=np.zeros((0, st.step_model.K.shape[1])))
         st.reset(0.0)
         st.advance(ag, np.ones((n, st.model.n_friction)))
         runs.append((st.Z[:n].copy(), st.F[:n].copy(), st.S[:n].copy(), st.iters[:n].copy()))

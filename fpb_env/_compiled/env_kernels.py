@@ -1,12 +1,15 @@
 """Compiled (numba) kernels of the envs: action mapping, observation, reward, peaks.
 
 ``_prepare`` maps an action to the capacity multipliers of the substeps (clip, actuator lag,
-rate limit); ``_measure`` computes the observation, the reward terms and the running peaks of a
-control step from the stepper's own (modal) states, by the program of ``measure_program``;
-``_post`` also copies the step into the episode buffers (``_record``). ``FPBBridgeEnv`` calls
-``_prepare`` and ``_post`` around ``Stepper.advance``; the vector env's ``vec_kernel.vec_step``
-inlines ``_prepare`` and ``_measure``, so both envs compute the same values by the same
-operations.
+rate limit; the ``layout.ActionMap``); ``_measure`` computes the observation and the running
+peaks of a control step from the stepper's own (modal) states, by the ``layout.MeasureProgram``
+of ``measure_program``; ``_reward_terms`` is the one place the reward terms are computed,
+``_finish`` the one place of the episode end, the reward and the step info, ``add_noise`` of the
+observation noise. ``_post`` also copies the step into the episode buffers (``_record``).
+``FPBBridgeEnv`` calls ``_prepare`` and ``_post`` around ``Stepper.advance``; the vector env's
+``vec_kernel.vec_step`` inlines ``_prepare``, ``_measure`` and ``_finish``, so both envs compute
+the same values by the same operations. The slots of ``out``, the observation kinds, the peak
+blocks and the info rows are the named constants of ``layout``.
 
 Units: SI (forces N, displacements m, ag m/s^2); ``out`` reports kN and cm as documented in
 ``_post``. Recorded states ``z = [q; q_dot]`` physical.
@@ -17,15 +20,51 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .layout import (
+    INFO_RAW,
+    INFO_SLIDING,
+    INFO_TERMINATION,
+    INFO_TERMS,
+    INFO_TIME,
+    N_TERMS,
+    OBS_AG,
+    OBS_FORCE,
+    OBS_LIN,
+    OBS_RATIO,
+    OBS_STUCK,
+    OBS_VEL,
+    OUT_ABUTMENT,
+    OUT_ACTION_CHANGE,
+    OUT_DISP,
+    OUT_FORCE,
+    OUT_REWARD,
+    OUT_SHEAR,
+    OUT_SLIDING,
+    OUT_TERMS,
+    PEAK_AR_BLOCK,
+    PEAK_DB,
+    PEAK_DP,
+    PEAK_FD_OFFSET,
+    PEAK_MP,
+    PEAK_SLIDING,
+    PEAK_VP,
+    TERM_ACTION,
+    TERM_DISP,
+    TERM_FORCE,
+    TERM_SHEAR,
+    MeasureProgram,
+)
 from .linalg import _mul
 
 
 @njit(cache=True)
-def _prepare(action, a_prev, level, ctrl, lo, hi, decay, max_step, cap, out):  # pragma: no cover
-    """Clip ``action``, run the actuators over the substeps and fill ``cap`` (substeps, q).
+def _prepare(action, a_prev, level, amap, cap, out):  # pragma: no cover
+    """Clip ``action``, run the actuators of the ``ActionMap`` ``amap`` over the substeps and
+    fill ``cap`` (substeps, q); ``out[OUT_ACTION_CHANGE]`` gets the action change.
 
     Returns False, changing nothing, if an entry of ``action`` is not finite.
     """
+    ctrl, lo, hi, decay, max_step = amap.ctrl, amap.lo, amap.hi, amap.decay, amap.max_step
     n_act = action.size
     for i in range(n_act):
         if not np.isfinite(action[i]):
@@ -35,7 +74,7 @@ def _prepare(action, a_prev, level, ctrl, lo, hi, decay, max_step, cap, out):  #
         a = min(1.0, max(-1.0, action[i]))
         change += abs(a - a_prev[i])
         a_prev[i] = a
-    out[5] = 0.5 * change / n_act
+    out[OUT_ACTION_CHANGE] = 0.5 * change / n_act
     sub, q = cap.shape
     for j in range(q):
         c = ctrl[j]
@@ -108,8 +147,9 @@ def _rows4(M4, z, off, n, sel, dst):  # pragma: no cover
 
 @njit(inline="always")
 def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):  # pragma: no cover
-    """Observation, reward terms and running peaks of one control step (see ``_post``), from
-    the stepper's own states ``zk`` (modal, or physical when ``convert`` is False).
+    """Observation, raw step maxima, reward terms and running peaks of one control step (see
+    ``_post``), from the stepper's own states ``zk`` (modal, or physical when ``prog.convert``
+    is False).
 
     Every substep: the output rows ``y[:n_pr] = Om zk[k, :n]`` (``Om = outputs[prow] T``, the
     rows mapped to the stepper's coordinates), four rows at a time in registers (``Om4``:
@@ -117,16 +157,18 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     ascending column order from 0.0). The last substep: the physical entries that
     ``lin`` reads, displacements ``dsel`` and velocities ``vsel``, into ``Zs[last]`` from the
     rows ``T[dsel, :n]`` and ``T[vsel, n:]`` of the map ``T`` (``Td``, ``Tv``: blocks of four rows,
-    the same sums), then ``lin`` over its nonzeros (CSR). ``prog`` is
-    ``measure_program``'s tuple; the single env and the vector env both run this function.
+    the same sums), then ``lin`` over its nonzeros (CSR). ``prog`` is the ``MeasureProgram`` of
+    ``measure_program``; the single env and the vector env both run this function.
     """
-    (convert, Om4, orow, dsel, vsel, Td, Tv, lptr, lcol, lval, lag, law, ip, fp, okind, oidx,
-     oscale) = prog  # fmt: skip
+    orow, lptr, lcol, lval, okind, oidx, oscale, law = (prog.orow, prog.lptr, prog.lcol, prog.lval,
+                                                        prog.okind, prog.oidx, prog.oscale, prog.law)  # fmt: skip
     n_pr = orow.size
     sub = cap.shape[0]
     n2 = zk.shape[1]
     n = n2 // 2
-    n_piers, n_ar, dev = ip[0], ip[1], ip[2]
+    n_piers, n_ar, dev = prog.n_piers, prog.n_abutment, prog.device
+    i_ar = PEAK_AR_BLOCK * n_piers
+    i_fd = i_ar + PEAK_FD_OFFSET
     n_lin = lptr.size - 1
     shear = 0.0
     disp = 0.0
@@ -134,8 +176,8 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     fab = 0.0
     slide = 0.0
     for k in range(sub):
-        _rows4(Om4, zk[k], 0, n, orow, y)
-        for i in range(n_piers):
+        _rows4(prog.Om4, zk[k], 0, n, orow, y)
+        for i in range(n_piers):  # y holds VP, MP, DP, DB of each pier, then the AR rows
             vp = abs(y[i])
             mp = abs(y[n_piers + i])
             dp = y[2 * n_piers + i]
@@ -144,26 +186,26 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
             shear = max(shear, vp)
             disp = max(disp, abs(db))
             slide = max(slide, sl)
-            peak[i] = max(peak[i], vp)
-            peak[n_piers + i] = max(peak[n_piers + i], mp)
-            peak[2 * n_piers + i] = max(peak[2 * n_piers + i], abs(dp))
-            peak[3 * n_piers + i] = max(peak[3 * n_piers + i], abs(db))
-            peak[4 * n_piers + i] = max(peak[4 * n_piers + i], sl)
+            peak[PEAK_VP * n_piers + i] = max(peak[PEAK_VP * n_piers + i], vp)
+            peak[PEAK_MP * n_piers + i] = max(peak[PEAK_MP * n_piers + i], mp)
+            peak[PEAK_DP * n_piers + i] = max(peak[PEAK_DP * n_piers + i], abs(dp))
+            peak[PEAK_DB * n_piers + i] = max(peak[PEAK_DB * n_piers + i], abs(db))
+            peak[PEAK_SLIDING * n_piers + i] = max(peak[PEAK_SLIDING * n_piers + i], sl)
         for i in range(n_ar):
             fa = abs(y[4 * n_piers + i])
             fab = max(fab, fa)
-            peak[5 * n_piers] = max(peak[5 * n_piers], fa)
+            peak[i_ar] = max(peak[i_ar], fa)
         if dev >= 0:
             fd = abs(Fs[k, dev])
             fdev = max(fdev, fd)
-            peak[5 * n_piers + 1] = max(peak[5 * n_piers + 1], fd)
+            peak[i_fd] = max(peak[i_fd], fd)
     last = sub - 1
-    Z = Zs if convert else zk
-    if convert:
-        _rows4(Td, zk[last], 0, n, dsel, Zs[last])
-        _rows4(Tv, zk[last], n, n, vsel, Zs[last])
+    Z = Zs if prog.convert else zk
+    if prog.convert:
+        _rows4(prog.Td, zk[last], 0, n, prog.dsel, Zs[last])
+        _rows4(prog.Tv, zk[last], n, n, prog.vsel, Zs[last])
     for i in range(n_lin):
-        acc = lag[i] * ag[off + sub]
+        acc = prog.lag[i] * ag[off + sub]
         for p in range(lptr[i], lptr[i + 1]):
             j = lcol[p]
             if j < n2:
@@ -174,53 +216,95 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     for i in range(obs.size):
         kind = okind[i]
         j = oidx[i]
-        if kind == 0:
+        if kind == OBS_LIN:
             val = y[n_pr + j]
-        elif kind == 1:
+        elif kind == OBS_VEL:
             val = Vs[last, j]
-        elif kind == 2:
+        elif kind == OBS_RATIO:
             vj = Vs[last, j]
             # mu(|v|); mu(0) = mu_min without the exponential (a stuck element)
             mu = law[2, j] if vj == 0.0 else law[1, j] - (law[1, j] - law[2, j]) * np.exp(-law[3, j] * abs(vj))
             c = cap[last, j] * law[0, j] * mu
             val = Fs[last, j] / c if c > 0.0 else 0.0
-        elif kind == 3:
+        elif kind == OBS_STUCK:
             val = 1.0 if Ss[last, j] == 0 else 0.0
-        elif kind == 4:
+        elif kind == OBS_FORCE:
             val = Fs[last, j]
-        elif kind == 5:
+        elif kind == OBS_AG:
             val = ag[off + sub]
-        else:
+        else:  # OBS_ACT
             val = a_prev[j]
         obs[i] = val * oscale[i]
-    out[0] = shear / 1000.0
-    out[1] = disp * 100.0
-    out[2] = fdev / 1000.0
-    out[3] = fab / 1000.0
-    out[4] = slide
-    out[6] = -fp[0] * shear / fp[4]
-    out[7] = -fp[1] * disp / fp[5]
-    out[8] = -fp[2] * fdev / fp[6]
-    out[9] = -fp[3] * out[5]
-    out[10] = out[6] + out[7] + out[8] + out[9]
+    out[OUT_SHEAR] = shear / 1000.0
+    out[OUT_DISP] = disp * 100.0
+    out[OUT_FORCE] = fdev / 1000.0
+    out[OUT_ABUTMENT] = fab / 1000.0
+    out[OUT_SLIDING] = slide
+    _reward_terms(prog, shear, disp, fdev, out)
+
+
+@njit(inline="always")
+def _reward_terms(prog, shear, disp, fdev, out):  # pragma: no cover
+    """The signed reward terms ``out[OUT_TERMS + TERM_*]`` and their sum ``out[OUT_REWARD]``,
+    from the step maxima (SI) and the action change: the one place the reward is computed."""
+    w, s = prog.weights, prog.scales
+    out[OUT_TERMS + TERM_SHEAR] = -w[TERM_SHEAR] * shear / s[TERM_SHEAR]
+    out[OUT_TERMS + TERM_DISP] = -w[TERM_DISP] * disp / s[TERM_DISP]
+    out[OUT_TERMS + TERM_FORCE] = -w[TERM_FORCE] * fdev / s[TERM_FORCE]
+    out[OUT_TERMS + TERM_ACTION] = -w[TERM_ACTION] * out[OUT_ACTION_CHANGE]
+    total = out[OUT_TERMS]
+    for t in range(1, N_TERMS):  # in term order, as the sum was always formed
+        total = total + out[OUT_TERMS + t]
+    out[OUT_REWARD] = total
+
+
+@njit(inline="always")
+def _finish(out, kb, n_ctrl, ep, info):  # pragma: no cover
+    """Episode end, reward and step info of control step ``kb`` (1-based) of ``n_ctrl``, with
+    the ``EpisodeParams`` ``ep``; ``info`` (``N_INFO``, a column of the vector env's matrix)
+    gets the rows ``INFO_*``. Returns (reward, terminated, truncated)."""
+    te = out[OUT_SLIDING] > ep.displacement_capacity
+    tr = kb >= n_ctrl and not te
+    if kb >= ep.max_steps:  # the registration's TimeLimit safety cap (vector env)
+        tr = True
+    r_term = -ep.termination_penalty if te else 0.0
+    info[INFO_TIME] = kb * ep.control_dt
+    for t in range(N_TERMS):
+        info[INFO_TERMS + t] = out[OUT_TERMS + t]
+    info[INFO_TERMINATION] = r_term
+    for i in range(OUT_ABUTMENT + 1):
+        info[INFO_RAW + i] = out[i]
+    info[INFO_SLIDING] = out[OUT_SLIDING] * 100.0
+    return out[OUT_REWARD] + r_term, te, tr
+
+
+@njit(cache=True, inline="always")
+def add_noise(obs, std, draws):  # pragma: no cover
+    """``obs[:draws.size] += std * draws``: the observation noise of a step or a reset (standard
+    normal ``draws`` of the sensor entries; float32 ``obs``)."""
+    for i in range(draws.size):
+        obs[i] += std * draws[i]
 
 
 @njit(cache=True)
-def _post(Zp, zk, Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, prog, a_prev, y, obs, out,
-          peak):  # fmt: skip  # pragma: no cover
-    """Copy one control step into the episode buffers; observation, reward terms, peaks.
+def _post(Zp, zk, Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, prog, a_prev, y, obs, out, peak,
+          draws, kb, n_ctrl, ep, info):  # fmt: skip  # pragma: no cover
+    """Copy one control step into the episode buffers; observation, reward terms, peaks, the
+    noise ``draws`` (``add_noise``) and the episode end (``_finish``): returns (reward,
+    terminated, truncated), ``info`` gets the step info rows.
 
     ``Zp`` the physical states of the substeps (recorded), ``zk`` the stepper's own (measured,
     ``Zs`` a work block of their shape). Every substep evaluates the rows ``prow`` of
     ``outputs`` (VP, MP, DP, DB of each pier, then the abutment-force rows) and updates the
     running episode peaks ``peak`` (|VP|, |MP|, |DP|, |DB|, |DB - DP| per pier, |AR|, |FD|: the
-    quantities of ``SimulationResult.peaks``). ``out``: 0 max pier shear [kN], 1 max DB [cm],
-    2 max |device force| [kN], 3 max |abutment force| [kN], 4 max |DB - DP| [m] of the step,
-    5 action change (from ``_prepare``), 6-9 signed reward terms (shear, disp, force, action),
-    10 their sum.
+    quantities of ``SimulationResult.peaks``, blocks ``PEAK_*``). ``out``: the slots
+    ``OUT_*`` of ``layout`` (step maxima in kN, cm and m, the action change, the signed reward
+    terms and their sum).
     """
     _record(Zp, Fs, Vs, Ss, its, cap, off, X, S, It)
     _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak)
+    add_noise(obs, ep.noise_std, draws)
+    return _finish(out, kb, n_ctrl, ep, info)
 
 
 def _csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -233,15 +317,17 @@ def _csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return ptr, col, val
 
 
-def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscale, n_dof: int,
-                    q: int) -> tuple:  # fmt: skip
-    """The program ``prog`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
+def measure_program(to_phys, outputs, prow, lin, law, ip, weights, scales, okind, oidx, oscale,
+                    n_dof: int, q: int) -> MeasureProgram:  # fmt: skip
+    """The ``MeasureProgram`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
     its map ``T = kron(I2, Phi)``, else None), ``Om4`` (the rows ``outputs[prow]`` in the
     stepper's coordinates, in blocks of four rows: ``Om4[b, j, r]`` is row ``4 b + r``, column
     ``j``; zero padding) with the entries ``orow = 0 ... n_pr - 1`` of ``y`` they fill, the
     physical entries ``lin`` reads (``dsel``, ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``,
-    ``lin`` in CSR form with its ground-acceleration column ``lag``, then ``law, ip, fp, okind,
-    oidx, oscale``. ``_measure``'s ``y`` needs ``prow.size + lin.shape[0]`` entries."""
+    ``lin`` in CSR form with its ground-acceleration column ``lag``, then ``law``, ``ip = (n_piers,
+    n_abutment_rows, device or -1)``, the reward ``weights`` (``TERM_*``) and ``scales``, and
+    the entries ``okind`` (``OBS_*``), ``oidx``, ``oscale``. ``_measure``'s ``y`` needs
+    ``prow.size + lin.shape[0]`` entries."""
     n, n2 = n_dof, 2 * n_dof
     convert = to_phys is not None
     T = np.eye(n2) if to_phys is None else np.asarray(to_phys, dtype=float)
@@ -258,8 +344,14 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, fp, okind, oidx, oscal
     vsel = np.unique(lcol[(lcol >= n) & (lcol < n2)]).astype(np.int64)
     Td = _blocks4(T[dsel, :n])
     Tv = _blocks4(T[vsel, n:])
-    return (convert, Om4, np.arange(n_pr), dsel, vsel, Td, Tv, lptr, lcol, lval,
-            np.ascontiguousarray(lin[:, n2 + q]), law, ip, fp, okind, oidx, oscale)  # fmt: skip
+    c = np.ascontiguousarray
+    return MeasureProgram(
+        convert=convert, Om4=Om4, orow=np.arange(n_pr), dsel=dsel, vsel=vsel, Td=Td, Tv=Tv,
+        lptr=lptr, lcol=lcol, lval=lval, lag=c(lin[:, n2 + q]), law=c(law, dtype=float),
+        n_piers=int(ip[0]), n_abutment=int(ip[1]), device=int(ip[2]),
+        weights=c(weights, dtype=float), scales=c(scales, dtype=float),
+        okind=c(okind, dtype=np.int64), oidx=c(oidx, dtype=np.int64), oscale=c(oscale, dtype=float),
+    )  # fmt: skip
 
 
 def _blocks4(M: np.ndarray) -> np.ndarray:

@@ -9,8 +9,8 @@ proportional, Rayleigh or modal damping) the modal form is exact and ``A = exp(A
 One step: ``z_hat = A z + B0 f[k-1] + E0 ag[k-1] + E1 ag[k]``; ``v_hat = Cv z_hat``; the shear
 balance gives ``f[k]`` from ``v = v_hat + D f``; ``z[k] = z_hat + B1 f[k]``.
 
-Storage (``Stepper._mats``): ``B0`` and ``B1`` are passed transposed, ``(q, 2n)``, so their
-products are contiguous sweeps; ``Cv`` only by its velocity columns, ``(q, n)`` (``v = B' q_dot``
+Storage (the ``StepModel`` of ``layout``, built by ``Stepper``): ``B0`` and ``B1`` are passed
+transposed, ``(q, 2n)``, so their products are contiguous sweeps; ``Cv`` only by its velocity columns, ``(q, n)`` (``v = B' q_dot``
 never reads a displacement).
 
 A step that starts with every element stuck first tries to end so: ``f = K z_hat`` with
@@ -28,23 +28,27 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .layout import FULL, MODAL, History, SolverCache, SolverWork  # noqa: F401  (FULL, MODAL: re-exported)
 from .shear_balance import EXACT, MU_ITERS, MU_TOL, _paper_step, solve_box
-
-FULL, MODAL = 0, 1
-
 
 # solve_box inlined into the core (the same source)
 _solve_box_i = njit(inline="always")(solve_box.py_func)
 
 
 @njit(inline="always")
-def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
-           cache_mask, cache_m, work):  # fmt: skip  # pragma: no cover
-    """The stepping core (see the module doc): ``w.size`` steps of one bridge with the model
-    ``mats`` and the work arrays ``work = (f, vhat, cap, zhat, mask, rhs, sol)``; inlined into
-    ``run_steps``, ``run_batch`` and the vector env's kernel, so all share these operations."""
-    linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method = mats
-    f, vhat, cap, zhat, mask, rhs, sol = work
+def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
+    """The stepping core (see the module doc): ``w.size`` steps of one bridge with the
+    ``StepModel`` ``mdl`` from the state ``z, f_prev, status, v`` (updated in place), into the
+    rows of the ``History`` ``hist``, with the ``SolverCache`` ``cache`` and the ``SolverWork``
+    ``work`` (one bridge's rows); inlined into ``run_steps``, ``run_batch`` and the vector env's
+    kernel, so all share these operations. Returns the last ag, or NaN if the state is not
+    finite at the end (the callers raise)."""
+    linear, A, a11, a12, a21, a22 = mdl.linear, mdl.A, mdl.a11, mdl.a12, mdl.a21, mdl.a22
+    B0, B1, E0, E1, Cv, D, K = mdl.B0, mdl.B1, mdl.E0, mdl.E1, mdl.Cv, mdl.D, mdl.K
+    W, mu_max, mu_min, rate, method = mdl.W, mdl.mu_max, mdl.mu_min, mdl.rate, mdl.method
+    f, vhat, cap, zhat, mask, rhs, sol = work.f, work.vhat, work.cap, work.zhat, work.mask, work.rhs, work.sol
+    lu, piv, cache_mask, cache_m = cache.lu, cache.piv, cache.mask, cache.m
+    Z, F, S, V, iters = hist.Z, hist.F, hist.S, hist.V, hist.iters
     N = z.size
     q = W.size
     n = N // 2
@@ -137,47 +141,61 @@ def _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, l
             V[k, i] = v[i]
         iters[k] = n_it
         w_prev = wk
-    return w_prev
+    bad = 0.0  # x * 0 is 0 for a finite x and NaN for inf or NaN: one test per call
+    for i in range(N):
+        bad += z[i] * 0.0
+    for i in range(q):
+        bad += f_prev[i] * 0.0
+    return w_prev if bad == 0.0 else np.nan
 
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
 CHUNK_STRIDE = 16
 
 
-def work_arrays(q: int, n2: int, rows: int = 1) -> tuple:
-    """The work arrays ``(f, vhat, cap, zhat, mask, rhs, sol)`` of ``_steps`` for ``rows`` users
-    (leading axis; ``run_batch``'s chunk ``c`` takes row ``c * CHUNK_STRIDE``)."""
-    e = np.zeros  # exactly q wide: the solver takes q from them
-    return (e((rows, q)), e((rows, q)), e((rows, q)), e((rows, n2)), e((rows, q), dtype=np.bool_),
-            e((rows, q)), e((rows, q)))  # fmt: skip
+@njit(inline="always")
+def work_row(work, t):  # pragma: no cover
+    """Row ``t`` of the ``SolverWork`` rows ``work`` (views: nothing is allocated)."""
+    return SolverWork(work.f[t], work.vhat[t], work.cap[t], work.zhat[t], work.mask[t],
+                      work.rhs[t], work.sol[t])  # fmt: skip
+
+
+@njit(inline="always")
+def cache_row(cache, b):  # pragma: no cover
+    """Row ``b`` of the ``SolverCache`` rows ``cache`` (views)."""
+    return SolverCache(cache.lu[b], cache.piv[b], cache.mask[b], cache.m[b])
+
+
+@njit(inline="always")
+def hist_row(hist, t):  # pragma: no cover
+    """Row ``t`` of the ``History`` rows ``hist`` (views)."""
+    return History(hist.Z[t], hist.F[t], hist.S[t], hist.V[t], hist.iters[t])
 
 
 # Both entry points run the core without reference counting (``_nrt=False``; the arrays are the
 # caller's and nothing is allocated): with it, every array access through the inlined core's
 # tuples cost atomic count updates, 2.5-3x the step itself (single bridge, isolated, Kobe).
 @njit(cache=True, _nrt=False)
-def run_steps(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method,
-              z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv, cache_mask, cache_m,
-              work):  # fmt: skip
+def run_steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
     ``status`` and the sliding velocities ``v``).
 
-    ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the multipliers; the rows of ``Z, F, S,
-    V, iters`` receive the state, forces, status, sliding velocities and solver counts; ``work``
-    is row 0 of ``work_arrays``. Returns the last ag (the next call's ``w_prev``).
+    ``mdl`` is the ``StepModel``; ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the
+    multipliers; the rows of the ``History`` ``hist`` receive the states, forces, status, sliding
+    velocities and solver counts; ``cache`` is the bridge's ``SolverCache``, ``work`` its
+    ``SolverWork``. Returns the last ag (the next call's ``w_prev``), or NaN if the state is not
+    finite at the end.
     """
-    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method)
-    wk = (work[0][0], work[1][0], work[2][0], work[3][0], work[4][0], work[5][0], work[6][0])
-    return _steps(mats, z, f_prev, w_prev, status, v, w, cap_mult, Z, F, S, V, iters, lu, piv,
-                  cache_mask, cache_m, wk)
+    return _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
 
 
 @njit(cache=True, _nrt=False)
-def _batch_chunk(lo, hi, mats, z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask,
-                 cache_m, Z, F, S, V, its, work):  # fmt: skip  # pragma: no cover
+def _batch_chunk(lo, hi, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist,
+                 work):  # fmt: skip  # pragma: no cover
     """Bridges ``lo ... hi - 1`` of ``run_batch`` with one chunk's work rows."""
+    its = hist.iters
     for b in range(lo, hi):
-        w_prev[b] = _steps(mats, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], Z,
-                           F, S, V, its, lu[b], piv[b], cache_mask[b], cache_m[b], work)  # fmt: skip
+        w_prev[b] = _steps(mdl, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b],
+                           hist, cache_row(cache, b), work)  # fmt: skip
         total = 0
         for k in range(w.shape[1]):
             total += its[k]
@@ -185,24 +203,19 @@ def _batch_chunk(lo, hi, mats, z, f_prev, w_prev, status, v, w, cap_mult, iters,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method,
-              z, f_prev, w_prev, status, v, w, cap_mult, iters, lu, piv, cache_mask, cache_m, n_chunks,
-              hist, work):  # fmt: skip
+def run_batch(mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_chunks, hist,
+              work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
 
-    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]``, ``status[b]``, ``v[b]`` (updated in
-    place), ag ``w[b, k]``, multipliers ``cap_mult[b, k]``; ``iters[b]`` sums the solver counts.
+    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is not finite
+    at the end), ``status[b]``, ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers
+    ``cap_mult[b, k]``, LU cache row ``b`` of ``cache``; ``iters[b]`` sums the solver counts.
     The bridges are split into ``n_chunks`` contiguous chunks (one per thread), chunk ``c``
-    using row ``c * CHUNK_STRIDE`` of the history rows ``hist = (Z, F, S, V, its)`` (each
-    ``(rows, >= w.shape[1], ...)``) and of ``work`` (``work_arrays``). Only the final state is
-    kept (the caller reads its outputs from ``z``, ``f_prev``).
+    using row ``c * CHUNK_STRIDE`` of the ``History`` rows ``hist`` (each ``(rows, >=
+    w.shape[1], ...)``) and of the ``SolverWork`` rows ``work``. Only the final state is kept.
     """
     nb = z.shape[0]
-    mats = (linear, A, a11, a12, a21, a22, B0, B1, E0, E1, Cv, D, K, W, mu_max, mu_min, rate, method)
-    Z, F, S, V, its = hist
     for c in prange(n_chunks):
         t = c * CHUNK_STRIDE
-        wk = (work[0][t], work[1][t], work[2][t], work[3][t], work[4][t], work[5][t], work[6][t])
-        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, mats, z, f_prev, w_prev, status, v,
-                     w, cap_mult, iters, lu, piv, cache_mask, cache_m, Z[t], F[t], S[t], V[t], its[t],
-                     wk)  # fmt: skip
+        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, mdl, z, f_prev, w_prev, status,
+                     v, w, cap_mult, iters, cache, hist_row(hist, t), work_row(work, t))  # fmt: skip

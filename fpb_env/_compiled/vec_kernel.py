@@ -13,7 +13,7 @@ for the shared arrays' counters). So ``_chunk``, the step of a chunk of bridges,
 without reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the
 caller), and what it calls is inlined into it (``inline="always"``: ``_one``, the step of one
 bridge, ``_steps``, ``_measure`` and, from their own Python source, ``env_kernels._prepare``,
-``shear_balance.solve_box``), their arguments grouped in tuples (CPython
+``shear_balance.solve_box``), their arguments grouped in the records of ``layout`` (CPython
 passes a call of more than 30 arguments as ``*args``, which numba cannot inline). ``_chunk``
 itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it does. A call
 passes the tuples by value (about 100 ns), hence one call per chunk, not per bridge: 1.3x
@@ -28,7 +28,7 @@ Numba's cache keys a function by its own file only, and these inline code from
 ``kernel.py``, ``shear_balance.py`` and ``env_kernels.py``: ``fpb_env._compiled._guard`` drops the
 package's cache files on import when any compiled source changed.
 
-Units: SI (forces N, displacements m, ag m/s^2); see ``env_kernels._post`` for ``out``.
+Units: SI (forces N, displacements m, ag m/s^2); ``out`` and ``info`` by the slots of ``layout``.
 """
 
 from __future__ import annotations
@@ -36,15 +36,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .env_kernels import _measure, _prepare
+from .env_kernels import _finish, _measure, _prepare, add_noise
 from .kernel import _steps
+from .layout import INFO_KEYS, N_OUT, History, SolverCache, SolverWork  # noqa: F401  (re-exported)
 
 THREAD_STRIDE = 128  # row spacing of the per-thread work arrays: no false sharing
-N_OUT = 11  # entries of a step's ``out`` row, as in ``env_kernels._post``
-#: rows of ``vec_step``'s ``info`` matrix: the per-step ``info`` keys of ``FPBBridgeEnv``
-INFO_KEYS = ("time", "reward_shear", "reward_disp", "reward_force", "reward_action",
-             "reward_termination", "pier_shear_kN", "deck_disp_cm", "device_force_kN",
-             "abutment_force_kN", "max_sliding_cm")  # fmt: skip
+#: added to ``vec_step``'s count of ended episodes for each bridge whose state is not finite
+NON_FINITE = 1 << 32
 
 
 # the same functions (their Python source), inlined where they are called
@@ -52,91 +50,79 @@ _prepare_i = njit(inline="always")(_prepare.py_func)
 
 
 @njit(inline="always")
-def _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
-    """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended."""
-    reward, term, trunc, done, info = res
+def _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+    """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended,
+    plus ``NON_FINITE`` if its state is not finite (its ``w_prev`` is then NaN)."""
+    info = res.info
     if not active[b]:
         for i in range(info.shape[0]):
             info[i, b] = 0.0
-        reward[b] = 0.0
-        term[b] = False
-        trunc[b] = False
+        res.reward[b] = 0.0
+        res.term[b] = False
+        res.trunc[b] = False
         return 0
-    ctrl, lo, hi, decay, max_step = ctl
-    (a_prev, level, z, f, w_prev, status, v, ag, k, n_ctrl, lu, piv, cmask, cm, obs, peak, nbuf,
-     nptr) = st  # fmt: skip
-    w_cap, w_Zk, w_Zp, w_F, w_S, w_V, w_its, w_y, w_out, w_q, w_n, w_b = work
-    ob = w_out[t]
-    cb = w_cap[t]
-    _prepare_i(actions[b], a_prev[b], level[b], ctrl, lo, hi, decay, max_step, cb, ob)
+    ob = work.out[t]
+    cb = work.cap[t]
+    a_prev = st.a_prev[b]
+    _prepare_i(actions[b], a_prev, st.level[b], amap, cb, ob)
     sub = cb.shape[0]
-    off = k[b] * sub
-    agb = ag[b]
-    wt = w_q[t]
-    w_prev[b] = _steps(mats, z[b], f[b], w_prev[b], status[b], v[b], agb[off + 1 : off + 1 + sub],
-                       cb, w_Zk[t], w_F[t], w_S[t], w_V[t], w_its[t], lu[b], piv[b], cmask[b],
-                       cm[b], (wt[0], wt[1], wt[2], w_n[t], w_b[t], wt[3], wt[4]))  # fmt: skip
-    _measure(prog, w_Zk[t], w_Zp[t], w_F[t], w_V[t], w_S[t], cb, agb, off, a_prev[b],
-                    w_y[t], obs[b], ob, peak[b])  # fmt: skip
-    if prm[3] > 0.0:  # observation noise: the next row of this bridge's block
-        row = nptr[b]
-        for i in range(nbuf.shape[2]):
-            obs[b, i] += prm[3] * nbuf[b, row, i]
-        nptr[b] = row + 1
-    kb = k[b] + 1
-    k[b] = kb
-    te = ob[4] > prm[0]
-    tr = kb >= n_ctrl[b] and not te
-    if kb >= max_steps:  # the registration's TimeLimit safety cap
-        tr = True
-    r_term = -prm[1] if te else 0.0
-    reward[b] = ob[10] + r_term
-    term[b] = te
-    trunc[b] = tr
-    info[0, b] = kb * prm[2]
-    for i in range(4):
-        info[1 + i, b] = ob[6 + i]
-        info[6 + i, b] = ob[i]
-    info[5, b] = r_term
-    info[10, b] = ob[4] * 100.0
+    off = st.k[b] * sub
+    agb = st.ag[b]
+    h = History(work.Z[t], work.F[t], work.S[t], work.V[t], work.iters[t])
+    cache = SolverCache(st.lu[b], st.piv[b], st.cache_mask[b], st.cache_m[b])
+    sw = SolverWork(work.f[t], work.vhat[t], work.wcap[t], work.zhat[t], work.mask[t], work.rhs[t],
+                    work.sol[t])  # fmt: skip
+    w = _steps(mdl, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
+               agb[off + 1 : off + 1 + sub], cb, h, cache, sw)  # fmt: skip
+    st.w_prev[b] = w
+    obs = st.obs[b]
+    _measure(prog, h.Z, work.Zp[t], h.F, h.V, h.S, cb, agb, off, a_prev, work.y[t], obs, ob,
+             st.peak[b])  # fmt: skip
+    if ep.noise_std > 0.0:  # observation noise: the next row of this bridge's block
+        row = st.noise_ptr[b]
+        add_noise(obs, ep.noise_std, st.noise[b, row])
+        st.noise_ptr[b] = row + 1
+    kb = st.k[b] + 1
+    st.k[b] = kb
+    reward, te, tr = _finish(ob, kb, st.n_ctrl[b], ep, info[:, b])
+    res.reward[b] = reward
+    res.term[b] = te
+    res.trunc[b] = tr
+    flag = 0 if w - w == 0.0 else NON_FINITE
     if te or tr:
-        done[b] = True
-        return 1
-    return 0
+        res.done[b] = True
+        return 1 + flag
+    return flag
 
 
 @njit(cache=True, _nrt=False)
-def _chunk(lo, hi, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps):  # pragma: no cover
+def _chunk(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
     """Bridges ``lo ... hi - 1`` with the work row ``t``: one call per chunk, not per bridge
-    (a call passes the argument tuples by value: ~100 ns a bridge); returns the episodes ended."""
+    (a call passes the argument records by value: ~100 ns a bridge); returns the episodes
+    ended (plus ``NON_FINITE`` per bridge whose state is not finite)."""
     ended = 0
     for b in range(lo, hi):
-        ended += _one(b, t, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+        ended += _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep)
     return ended
 
 
 @njit(cache=True, parallel=True)
-def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
-             max_steps):  # fmt: skip  # pragma: no cover
+def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
     """One control step of every bridge ``b`` with ``active[b]`` (inactive ones get zero
     ``info``, reward and flags), over numba threads if ``parallel``.
 
-    ``actions`` (N, n_act); ``ctl = (ctrl, lo, hi, decay, max_step)`` the action map;
-    ``mats`` the stepper's matrices and friction law (``Stepper._mats``, ``_law``, ``_code``);
-    ``prog`` from ``env_kernels.measure_program``; per bridge ``st = (a_prev, level, z, f, w_prev, status,
-    v, ag, k, n_ctrl, lu, piv, cmask, cm, obs, peak, nbuf, nptr)``: actuator state, stepper
-    state and LU cache, ag on the dt grid (entry 0 at t = 0), control-step counter and episode
-    length, the float32 observation, the running peaks, and the standard normal noise drawn
-    ahead (row ``nbuf[b, nptr[b]]``, times ``prm[3]``, is added to the first ``nbuf.shape[2]``
-    entries, the sensors); results ``res = (reward, term, trunc, done, info)`` (``done[b]`` set
-    when the episode ends, column ``b`` of ``info`` the rows ``INFO_KEYS``); per-thread work
-    arrays ``work = (cap, Zk, Zp, Fs, Ss, Vs, its, y, out, wq, wn, wb)`` (row ``t`` for the
-    chunk ``t / THREAD_STRIDE``; ``_chunk`` gets ``t``); ``prm =
-    (displacement capacity [m], termination penalty, control_dt [s], noise std)``;
-    ``max_steps`` the TimeLimit cap.
+    ``actions`` (N, n_act); the records of ``layout``: ``amap`` the ``ActionMap``, ``mdl`` the
+    stepper's ``StepModel``, ``prog`` the ``MeasureProgram``, ``st`` the ``VecState`` (row ``b``
+    per bridge: actuator state, stepper state and LU cache, ag on the dt grid with entry 0 at
+    t = 0, control-step counter and episode length, the float32 observation, the running
+    peaks, and the standard normal noise drawn ahead: row ``noise[b, noise_ptr[b]]``, times
+    ``ep.noise_std``, is added to the sensor entries), ``res`` the ``VecResults`` (``done[b]``
+    set when the episode ends, column ``b`` of ``info`` the rows ``INFO_*``), ``work`` the
+    ``VecWork`` (row ``t`` for the chunk ``t / THREAD_STRIDE``), ``ep`` the ``EpisodeParams``.
 
-    Returns the number of episodes that ended, or -1, stepping nothing, if an entry of
-    ``actions`` is not finite.
+    Returns the number of episodes that ended plus ``NON_FINITE`` times the number of bridges
+    whose state is not finite, or -1, stepping nothing, if an entry of ``actions`` is not
+    finite.
     """
     nb = active.size
     for b in range(nb):
@@ -145,10 +131,10 @@ def vec_step(parallel, active, actions, ctl, mats, prog, st, res, work, prm,
                 return -1
     ended = 0
     if parallel:  # one chunk of bridges per row of the work arrays
-        n_chunks = work[0].shape[0] // THREAD_STRIDE
+        n_chunks = work.out.shape[0] // THREAD_STRIDE
         for c in prange(n_chunks):
             ended += _chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE, active,
-                            actions, ctl, mats, prog, st, res, work, prm, max_steps)  # fmt: skip
+                            actions, amap, mdl, prog, st, res, work, ep)  # fmt: skip
     else:  # no thread hand-off for a few bridges
-        ended = _chunk(0, nb, 0, active, actions, ctl, mats, prog, st, res, work, prm, max_steps)
+        ended = _chunk(0, nb, 0, active, actions, amap, mdl, prog, st, res, work, ep)
     return ended

@@ -6,7 +6,7 @@ Shared by :class:`fpb_env.envs.FPBBridgeEnv` and
 arguments, draw their ground motions and report their peaks by the same code. Units: SI; the
 peaks are reported in kN, kN-m and cm (``SimulationResult.peaks``).
 
-The observation program is a list of entries ``(kind, index, 1 / scale)``: kind ``_K_LIN`` is
+The observation program is a list of entries ``(kind, index, 1 / scale)``: kind ``OBS_LIN`` is
 row ``index`` of the linear map ``lin @ [z; f; ag]`` (physical ``z = [q; q_dot]``), the others
 read a friction element's sliding velocity, force ratio, stick flag or force, the ground
 acceleration, or a previous action entry.
@@ -15,17 +15,33 @@ acceleration, or a previous action entry.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from ..model.assembly import StructuralModel, assemble
-from ..model.bridge import BridgeSpec
-from ..model.presets import paper_bridge
+from .._compiled.layout import (
+    OBS_ACT,
+    OBS_AG,
+    OBS_FORCE,
+    OBS_LIN,
+    OBS_RATIO,
+    OBS_STUCK,
+    OBS_VEL,
+    PEAK_AR_BLOCK,
+    PEAK_DB,
+    PEAK_DP,
+    PEAK_FD_OFFSET,
+    PEAK_MP,
+    PEAK_SLIDING,
+    PEAK_VP,
+    peak_size,
+)
+from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN, STANDARD_GRAVITY
+from ._bridge_arg import build_model  # noqa: F401  (re-exported)
 
 CONTROLS = ("abutment", "friction", "both")
 OBSERVATIONS = ("full", "sensors")
@@ -33,7 +49,6 @@ SLIDING_SCALE = 0.6  # [m] bearing sliding and deck displacement (the displaceme
 VELOCITY_SCALE = 1.0  # [m/s] bearing sliding and deck velocity
 PIER_DISP_SCALE = 0.02  # [m] pier-top displacement
 PIER_VEL_SCALE = 0.2  # [m/s] pier-top velocity
-_K_LIN, _K_VEL, _K_RATIO, _K_STUCK, _K_FORCE, _K_AG, _K_ACT = range(7)
 _FEMA = {"fema-farfield": "farfield", "fema-nearfield": "nearfield"}
 _OPTIONS = frozenset({"ground_motion", "pga_g"})
 
@@ -62,6 +77,13 @@ def _nonneg(name: str, value: Any, *, positive: bool = False, allow_inf: bool = 
     return x
 
 
+def _bool(name: str, value: Any) -> bool:
+    """``value`` if it is a bool (numpy's too), else a TypeError naming ``name``."""
+    if not isinstance(value, bool | np.bool_):
+        raise TypeError(f"{name} must be a bool, got {value!r}")
+    return bool(value)
+
+
 def _collect_warnings(func, *args) -> list[str]:
     import warnings
 
@@ -69,30 +91,6 @@ def _collect_warnings(func, *args) -> list[str]:
         warnings.simplefilter("always")
         func(*args)
     return [str(w.message) for w in caught]
-
-
-def build_model(control: str, bridge: Any) -> StructuralModel:
-    """Assemble the bridge of ``bridge`` (spec, configuration name, overrides dict or None)."""
-    default = "isolated" if control == "friction" else "device"
-    if bridge is None:
-        spec = paper_bridge(default, ground_load="complete")
-    elif isinstance(bridge, BridgeSpec):
-        spec = bridge
-    elif isinstance(bridge, str):
-        spec = paper_bridge(bridge, ground_load="complete")
-    elif isinstance(bridge, dict):
-        kw = {"ground_load": "complete", **bridge}
-        spec = paper_bridge(kw.pop("configuration", default), **kw)
-    else:
-        raise TypeError(
-            f"bridge must be a BridgeSpec, a configuration name, a dict or None, got {bridge!r}"
-        )
-    model = assemble(spec)
-    if control in ("abutment", "both") and model.device_index is None:
-        raise ValueError(f"control={control!r} needs a bridge with an abutment device ('device')")
-    if control in ("friction", "both") and not any(e.kind == "bearing" for e in model.friction):
-        raise ValueError(f"control={control!r} needs a bridge with friction pendulum bearings")
-    return model
 
 
 def build_suite(source: Any):
@@ -127,8 +125,38 @@ def build_suite(source: Any):
     )
 
 
+@dataclass(frozen=True, eq=False)
+class ControlMap:
+    """Which action entry drives each friction element and from where each starts."""
+
+    bearings: list[int]  # friction indices of the bearings, by pier
+    ctrl: np.ndarray  # (q,) int64 action entry of each element, -1 none
+    lo: np.ndarray  # (q,) multiplier at level 0
+    hi: np.ndarray  # (q,) multiplier at level 1
+    n_act: int
+    level0: np.ndarray  # (q,) starting level
+    a0: np.ndarray  # (n_act,) the action that holds it
+    law: np.ndarray  # (4, q) normal load [N], mu_max, mu_min, rate [s/m]
+
+
+@dataclass(frozen=True, eq=False)
+class ObservationProgram:
+    """The observed quantities: the linear map ``lin @ [z; f; ag]`` and the entries."""
+
+    lin: np.ndarray  # (n_lin, 2 n + q + 1)
+    okind: np.ndarray  # (n_obs,) OBS_* kinds
+    oidx: np.ndarray
+    oscale: np.ndarray  # 1 / scale
+    names: list[tuple[str, float]]  # (label, scale [SI]) of each entry
+    n_sensor: int  # entries that get the noise (all but the previous action)
+    prow: np.ndarray  # output rows of the peaks
+    ip: np.ndarray  # (n_piers, n_abutment_rows, device or -1)
+    outputs: np.ndarray
+    n_peak: int
+
+
 def control_map(model: StructuralModel, control: str, per_bearing: bool,
-                c_range: tuple[float, float]) -> SimpleNamespace:  # fmt: skip
+                c_range: tuple[float, float]) -> ControlMap:  # fmt: skip
     """Which action entry drives each friction element (``ctrl``, -1: none), the multiplier
     range ``lo``, ``hi`` of each, and the starting levels ``level0`` and actions ``a0``."""
     q = model.n_friction
@@ -154,12 +182,12 @@ def control_map(model: StructuralModel, control: str, per_bearing: bool,
         if ctrl[j] >= 0:
             a0[ctrl[j]] = 2.0 * s0[j] - 1.0
     law = np.array([[e.normal_load, e.mu_max, e.mu_min, e.rate] for e in model.friction]).T.copy()
-    return SimpleNamespace(bearings=bearings, ctrl=ctrl, lo=lo, hi=hi, n_act=n_act,
-                           level0=s0, a0=a0, law=law)  # fmt: skip
+    return ControlMap(bearings=bearings, ctrl=ctrl, lo=lo, hi=hi, n_act=n_act, level0=s0, a0=a0,
+                      law=law)  # fmt: skip
 
 
 def observation_program(model: StructuralModel, bearings: list[int], observation: str,
-                        scales: tuple[float, float, float], n_act: int) -> SimpleNamespace:  # fmt: skip
+                        scales: tuple[float, float, float], n_act: int) -> ObservationProgram:  # fmt: skip
     """The linear map ``lin @ [z; f; ag]`` of every observed quantity and the obs program
     (``okind``, ``oidx``, ``oscale``, ``labels``), plus the output rows ``prow`` of the peaks
     and the integer parameters ``ip = (n_piers, n_abutment_rows, device index or -1)``."""
@@ -209,7 +237,7 @@ def observation_program(model: StructuralModel, bearings: list[int], observation
 
     def lin_row(r, s, name):
         rows.append(r)
-        add(_K_LIN, len(rows) - 1, s, name)
+        add(OBS_LIN, len(rows) - 1, s, name)
 
     shear_s, _, force_s = scales
     sensors = observation == "sensors"
@@ -222,9 +250,9 @@ def observation_program(model: StructuralModel, bearings: list[int], observation
             r[2 * n + j] = 1.0
             lin_row(r, shear_s, f"{b}_shear")
         else:
-            add(_K_VEL, j, VELOCITY_SCALE, f"{b}_velocity")
-            add(_K_RATIO, j, 1.0, f"{b}_force_ratio")
-            add(_K_STUCK, j, 1.0, f"{b}_stuck")
+            add(OBS_VEL, j, VELOCITY_SCALE, f"{b}_velocity")
+            add(OBS_RATIO, j, 1.0, f"{b}_force_ratio")
+            add(OBS_STUCK, j, 1.0, f"{b}_stuck")
     for i in range(n_piers):
         o = out[f"DP{i + 1}"]
         p = f"pier{i + 1}"
@@ -241,19 +269,19 @@ def observation_program(model: StructuralModel, bearings: list[int], observation
     else:
         lin_row(vel(o), VELOCITY_SCALE, "deck_vel")
     if dev >= 0:
-        add(_K_FORCE, dev, force_s, "device_force")
+        add(OBS_FORCE, dev, force_s, "device_force")
     else:
-        add(_K_LIN, len(rows), 1.0, "device_force")
+        add(OBS_LIN, len(rows), 1.0, "device_force")
         rows.append(np.zeros(ncol))
-    add(_K_AG, 0, STANDARD_GRAVITY, "ground_acc")
+    add(OBS_AG, 0, STANDARD_GRAVITY, "ground_acc")
     n_sensor = len(kind)
     for i in range(n_act):
-        add(_K_ACT, i, 1.0, f"prev_action{i}")
-    return SimpleNamespace(
+        add(OBS_ACT, i, 1.0, f"prev_action{i}")
+    return ObservationProgram(
         lin=np.ascontiguousarray(np.array(rows).reshape(len(rows), ncol)),
         okind=np.array(kind, dtype=np.int64), oidx=np.array(idx, dtype=np.int64),
         oscale=np.array(scale), names=names, n_sensor=n_sensor, prow=prow, ip=ip,
-        outputs=np.ascontiguousarray(m.outputs), n_peak=5 * n_piers + 2,
+        outputs=np.ascontiguousarray(m.outputs), n_peak=peak_size(n_piers),
     )  # fmt: skip
 
 
@@ -319,33 +347,19 @@ def episode_steps(gm: GroundMotion, tail: float, control_dt: float) -> int:
     return max(1, math.ceil((gm.duration + tail) / control_dt - 1e-9))
 
 
-def initial_obs(lin: np.ndarray, okind: np.ndarray, oidx: np.ndarray, oscale: np.ndarray,
-                a_prev: np.ndarray, ag0: float, out: np.ndarray) -> np.ndarray:  # fmt: skip
-    """The observation at rest at t = 0 (z = 0, f = 0, all stuck), by the same program, into
-    the float32 array ``out`` (no noise)."""
-    # vectorised (a reset per episode of every sub-env): entry by entry the same products
-    val = np.where(okind == _K_STUCK, 1.0, 0.0)
-    val[okind == _K_AG] = ag0
-    lin_rows = okind == _K_LIN
-    val[lin_rows] = lin[oidx[lin_rows], -1] * ag0
-    act = okind == _K_ACT
-    val[act] = a_prev[oidx[act]]
-    out[:] = val * oscale
-    return out
-
-
 def peaks_dict(peak: np.ndarray, n_piers: int, has_device: bool) -> dict[str, float]:
     """The episode peaks from the kernel's running maxima, as ``SimulationResult.peaks()``
     (same keys, order and units)."""
     n = n_piers
     pk = peak.tolist()
     out: dict[str, float] = {}
-    for blk, (key, unit) in enumerate((("VP", KN), ("MP", KN), ("DP", CM), ("DB", CM))):
+    for blk, key, unit in ((PEAK_VP, "VP", KN), (PEAK_MP, "MP", KN), (PEAK_DP, "DP", CM),
+                           (PEAK_DB, "DB", CM)):  # fmt: skip
         for i in range(n):
             out[f"{key}{i + 1}"] = pk[blk * n + i] / unit
-    out["AR"] = pk[5 * n] / KN
+    out["AR"] = pk[PEAK_AR_BLOCK * n] / KN
     for i in range(n):
-        out[f"S{i + 1}"] = pk[4 * n + i] / CM
+        out[f"S{i + 1}"] = pk[PEAK_SLIDING * n + i] / CM
     if has_device:
-        out["FD"] = pk[5 * n + 1] / KN
+        out["FD"] = pk[PEAK_AR_BLOCK * n + PEAK_FD_OFFSET] / KN
     return out

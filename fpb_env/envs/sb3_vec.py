@@ -26,7 +26,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from .._compiled.vec_kernel import INFO_KEYS
+from .._compiled.layout import INFO_KEYS
+from ._config import _bool
 from .vector_env import FPBBridgeVectorEnv
 
 _PER_ENV = ("ground_motion", "np_random", "elapsed_steps", "n_steps", "render_mode")
@@ -49,8 +50,8 @@ class FPBBridgeSB3VecEnv(VecEnv):
 
     def __init__(self, n_envs: int = 1, *, step_info: bool = True,
                  max_episode_steps: int | None = None, **env_kwargs: Any) -> None:  # fmt: skip
+        self.step_info = _bool("step_info", step_info)
         self.venv = FPBBridgeVectorEnv(n_envs, max_episode_steps=max_episode_steps, **env_kwargs)
-        self.step_info = bool(step_info)
         self._user_attrs: list[dict[str, Any]] = [{} for _ in range(self.venv.num_envs)]
         self._actions: np.ndarray | None = None
         super().__init__(self.venv.num_envs, self.venv.single_observation_space,
@@ -62,13 +63,12 @@ class FPBBridgeSB3VecEnv(VecEnv):
         """Reset every sub-env with the seeds of ``seed()`` and options of ``set_options()``
         (used once), and return the observations ``(n_envs, n_obs)``."""
         venv = self.venv
-        options = [venv._check_options(self._options[i] or {}) for i in range(self.num_envs)]
-        with venv._one_blas_thread():
-            for i in range(self.num_envs):
-                self.reset_infos[i] = venv._reset_one(i, self._seeds[i], options[i])
+        options = [venv.check_options(self._options[i] or {}) for i in range(self.num_envs)]
+        for i in range(self.num_envs):
+            self.reset_infos[i] = venv.reset_rows([i], [self._seeds[i]], options[i])[0]
         self._reset_seeds()
         self._reset_options()
-        return venv._obs.copy()
+        return venv.observations.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = actions
@@ -78,26 +78,25 @@ class FPBBridgeSB3VecEnv(VecEnv):
         venv = self.venv
         if self._actions is None:
             raise RuntimeError("step_async() must be called before step_wait()")
-        if venv._n_done:
+        if venv.n_done:
             raise RuntimeError("call reset() before step()")
-        a = venv._check_actions(self._actions)
+        a = venv.check_actions(self._actions)
         self._actions = None
-        n_ended = venv._advance(a, venv._all)
-        rewards = venv._reward.astype(np.float32)
-        term, trunc = venv._term, venv._trunc
+        n_ended = venv.advance(a)
+        rewards = venv.rewards.astype(np.float32)
+        term, trunc = venv.terminations, venv.truncations
         dones = term | trunc
         tl = (trunc & ~term).tolist()
         if self.step_info:
-            cols = venv._info.T.tolist()
+            cols = venv.info_rows.T.tolist()
             infos = [dict(zip(INFO_KEYS, row, strict=True)) for row in cols]
             for info, t in zip(infos, tl, strict=True):
                 info["TimeLimit.truncated"] = t
         else:
             infos = [{"TimeLimit.truncated": t} for t in tl]
         if n_ended:
-            with venv._one_blas_thread():
-                self._end_episodes(np.flatnonzero(dones).tolist(), infos, tl)
-        return venv._obs.copy(), rewards, dones, infos
+            self._end_episodes(np.flatnonzero(dones).tolist(), infos, tl)
+        return venv.observations.copy(), rewards, dones, infos
 
     def _end_episodes(self, index: list[int], infos: list[dict[str, Any]], tl: list[bool]) -> None:
         """Complete the infos of the sub-envs in ``index`` and reset them (SB3's same-step
@@ -105,15 +104,16 @@ class FPBBridgeSB3VecEnv(VecEnv):
         venv = self.venv
         for i in index:
             info = infos[i]
-            end = venv._end_info(i)
+            end = venv.end_info(i)
             if end and self.step_info:  # the single env's key order: peaks before TimeLimit
                 del info["TimeLimit.truncated"]
                 info.update(end)
                 info["TimeLimit.truncated"] = tl[i]
             else:
                 info.update(end)
-            info["terminal_observation"] = venv._obs[i].copy()
-            self.reset_infos[i] = venv._reset_one(i, None, {})
+            info["terminal_observation"] = venv.observations[i].copy()
+        for i, reset_info in zip(index, venv.reset_rows(index), strict=True):
+            self.reset_infos[i] = reset_info
 
     def close(self) -> None:
         self.venv.close()
@@ -152,11 +152,10 @@ class FPBBridgeSB3VecEnv(VecEnv):
         if method_name == "reset":
             out = []
             seed = method_kwargs.get("seed")
-            options = self.venv._check_options(method_kwargs.get("options") or {})
-            with self.venv._one_blas_thread():
-                for i in idx:
-                    self.reset_infos[i] = info = self.venv._reset_one(i, seed, options)
-                    out.append((self.venv._obs[i].copy(), dict(info)))
+            options = self.venv.check_options(method_kwargs.get("options") or {})
+            for i in idx:
+                self.reset_infos[i] = info = self.venv.reset_rows([i], [seed], options)[0]
+                out.append((self.venv.observations[i].copy(), dict(info)))
             return out
         if method_name == "get_wrapper_attr":
             return self.get_attr(method_args[0], idx)

@@ -11,8 +11,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .._compiled.kernel import CHUNK_STRIDE, run_batch, work_arrays
-from .simulator import StateAccess, Stepper
+from .._compiled.kernel import CHUNK_STRIDE, run_batch
+from .._compiled.layout import clear_cache, history, solver_cache, solver_work
+from .limits import check_buffers
+from .simulator import StateAccess, Stepper, bytes_per_step
 
 
 class BatchStepper(StateAccess):
@@ -40,48 +42,69 @@ class BatchStepper(StateAccess):
         self._to_phys = self.single._to_phys  # z, f, status, v: (N, ...) copies (StateAccess)
         # one set of work rows per chunk of bridges (at most one chunk per numba thread)
         self._rows = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE
-        self._work = work_arrays(self.model.n_friction, 2 * self.model.n_dof, self._rows)
+        self._work = solver_work(self.model.n_friction, 2 * self.model.n_dof, self._rows)
         self._hist = self._history(4)
         self.reset()
 
-    def _history(self, m: int) -> tuple:
+    def _history(self, m: int):
         """History rows of one ``advance`` call of ``m`` steps, one per chunk (overwritten)."""
         r, n2, q = self._rows, 2 * self.model.n_dof, self.model.n_friction
-        e = np.zeros
-        return (e((r, m, n2)), e((r, m, q)), e((r, m, q), dtype=np.int8), e((r, m, q)),
-                e((r, m), dtype=np.int32))  # fmt: skip
+        check_buffers(r * m, bytes_per_step(n2, q), dt=self.dt, duration=m * self.dt,
+                      what="BatchStepper.advance")  # fmt: skip
+        return history(m, n2, q, r)
 
     def reset(self, index: np.ndarray | None = None, ag0: np.ndarray | float = 0.0) -> None:
         """Bring all bridges (or those in ``index``) back to rest at t = 0."""
         N, n2, q = self.n_bridges, 2 * self.model.n_dof, self.model.n_friction
-        qq = max(q, 1)
         if index is None:
             self._z = np.zeros((N, n2))
             self._f = np.zeros((N, q))
             self._w_prev = np.zeros(N)
             self._status = np.zeros((N, q), dtype=np.int8)
             self._v = np.zeros((N, q))
-            self._lu = np.zeros((N, qq, qq))
-            self._piv = np.zeros((N, 2 * qq), dtype=np.int64)
-            self._mask = np.zeros((N, qq), dtype=np.bool_)
-            self._cache_m = np.full((N, 1), -1, dtype=np.int64)
+            self._cache = solver_cache(q, N)
             self.iterations = np.zeros(N, dtype=np.int64)
+            self.step_count = np.zeros(N, dtype=np.int64)  #: steps taken since each reset
             index = slice(None)
-        for a in (self._z, self._f, self._v, self._status, self._mask):
+        for a in (self._z, self._f, self._v, self._status):
             a[index] = 0
+        clear_cache(self._cache, index)
         self._w_prev[index] = ag0
-        self._cache_m[index] = -1
         self.iterations[index] = 0
+        self.step_count[index] = 0
 
     def advance(self, ag: np.ndarray, capacity: np.ndarray) -> None:
         """Take ``ag.shape[1]`` steps on every bridge; ``ag`` (N, m) [m/s^2] at the step ends,
-        ``capacity`` (N, m, n_friction) multipliers (C-contiguous float64)."""
-        s = self.single
+        ``capacity`` (N, m, n_friction) multipliers (C-contiguous float64).
+
+        Raises
+        ------
+        ValueError
+            If a bridge's state is not finite after these steps (naming the bridges, the last
+            step and its time); reset them before stepping on.
+        """
+        N, q = self.n_bridges, self.model.n_friction
+        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray or ag.ndim != 2 or \
+                ag.shape[0] != N or capacity.shape != (*ag.shape, q):  # fmt: skip
+            raise ValueError(
+                f"ag must be an array of shape ({N}, m) and capacity ({N}, m, {q}), got "
+                f"{getattr(ag, 'shape', ag)!r} and {getattr(capacity, 'shape', capacity)!r}"
+            )
         m = ag.shape[1]
-        if m > self._hist[0].shape[1]:
+        if m > self._hist.Z.shape[1]:
             self._hist = self._history(m)
         n_chunks = max(1, min(self.n_bridges, numba.get_num_threads()))
-        run_batch(*s._mats, *s._law, s._code, self._z, self._f, self._w_prev, self._status,
-                  self._v, ag, capacity, self.iterations, self._lu, self._piv, self._mask,
-                  self._cache_m, n_chunks, self._hist, self._work)  # fmt: skip
+        run_batch(self.single.step_model, self._z, self._f, self._w_prev, self._status, self._v,
+                  ag, capacity, self.iterations, self._cache, n_chunks, self._hist,
+                  self._work)  # fmt: skip
+        self.step_count += m
+        bad = np.isnan(self._w_prev)  # the kernel's mark of a state that is not finite
+        if bad.any():
+            i = np.flatnonzero(bad)
+            k = int(self.step_count[i[0]])
+            raise ValueError(
+                f"the state of bridge(s) {i.tolist()} is not finite at step {k} (t = "
+                f"{k * self.dt:.6g} s; it became so within the last {m} steps): the ground "
+                "acceleration or the capacity multipliers are out of range; reset them"
+            )
 

@@ -14,7 +14,8 @@ import warnings
 import numpy as np
 import scipy.linalg
 
-from .._compiled.kernel import FULL, MODAL, run_steps, work_arrays
+from .._compiled.kernel import run_steps
+from .._compiled.layout import FULL, MODAL, History, history, solver_cache, solver_work, step_model
 from .._compiled.linalg import _mul
 from .._compiled.shear_balance import EXACT, PAPER
 from .._threads import single_blas
@@ -22,6 +23,7 @@ from ..model.assembly import StructuralModel, assemble
 from ..model.bridge import BridgeSpec
 from ..model.modal import modal_analysis
 from ..motion.ground_motion import GroundMotion
+from .limits import check_buffers
 from .state_space import ContinuousSystem, continuous_system, discretize
 
 METHODS = {"exact": EXACT, "paper": PAPER}
@@ -34,6 +36,32 @@ def as_model(bridge: BridgeSpec | StructuralModel) -> StructuralModel:
     if isinstance(bridge, BridgeSpec):
         return assemble(bridge)
     raise TypeError(f"bridge must be a BridgeSpec or StructuralModel, got {type(bridge).__name__}")
+
+
+def _number(name: str, value, *, positive: bool = True) -> float:
+    """``value`` as a finite float (positive if asked), else a ValueError naming ``name``."""
+    if isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be a number, not a bool, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(x) or (positive and x <= 0.0):
+        raise ValueError(f"{name} must be {'positive and ' if positive else ''}finite, got {value!r}")
+    return x
+
+
+def _count(name: str, value) -> int:
+    """``value`` as a positive int, else an error naming ``name``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def bytes_per_step(n2: int, q: int) -> int:
+    """Bytes of the history buffers of one step of one bridge (``Stepper``: the stepper's and the
+    physical states, forces, status, sliding velocities, solver counts) [bytes]."""
+    return 8 * 2 * n2 + 8 * 2 * q + q + 4
 
 
 def check_time_step(model: StructuralModel, dt: float) -> None:
@@ -120,9 +148,8 @@ class Stepper(StateAccess):
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         if linear not in ("auto", "modal", "full"):
             raise ValueError(f"linear must be 'auto', 'modal' or 'full', got {linear!r}")
-        dt = float(dt)
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        dt = _number("dt", dt)
+        max_block = _count("max_block", max_block)
         self.model = m = as_model(bridge)
         self.dt = dt
         self.method = method
@@ -151,33 +178,42 @@ class Stepper(StateAccess):
             Cv = np.hstack([np.zeros((q, n)), m.friction_location.T])
             diag = [np.zeros(n)] * 4
         self.discrete = d
-        c = np.ascontiguousarray
         D = Cv @ d.B1
-        self._mats = (
-            MODAL if self.linear == "modal" else FULL, c(d.A), *(c(x) for x in diag),
-            c(d.B0.T), c(d.B1.T), c(d.E0), c(d.E1), c(Cv[:, n:]), c(D), c(_stick_gain(D, Cv[:, n:])),
-        )  # fmt: skip  # B0, B1 transposed and the velocity columns of Cv: the kernel's layout
         fr = m.friction
-        self._law = (
-            np.array([e.normal_load for e in fr]),
-            np.array([e.mu_max for e in fr]),
-            np.array([e.mu_min for e in fr]),
-            np.array([e.rate for e in fr]),
-        )
-        self._code = METHODS[method]
-        self._work = work_arrays(q, 2 * n)
-        self._alloc(max(1, int(max_block)))
+        #: the constant record of the compiled step (``layout.StepModel``): B0, B1 transposed and
+        #: the velocity columns of Cv, the kernel's layout
+        self.step_model = step_model(
+            linear=MODAL if self.linear == "modal" else FULL, A=d.A, a11=diag[0], a12=diag[1],
+            a21=diag[2], a22=diag[3], B0=d.B0.T, B1=d.B1.T, E0=d.E0, E1=d.E1, Cv=Cv[:, n:], D=D,
+            K=_stick_gain(D, Cv[:, n:]), W=np.array([e.normal_load for e in fr]),
+            mu_max=np.array([e.mu_max for e in fr]), mu_min=np.array([e.mu_min for e in fr]),
+            rate=np.array([e.rate for e in fr]), method=METHODS[method],
+        )  # fmt: skip
+        self._work = solver_work(q, 2 * n)
+        self._alloc(max_block)
         self.reset()
 
     def _alloc(self, size: int) -> None:
         n2, q = 2 * self.model.n_dof, self.model.n_friction
-        self._Zk = np.zeros((size, n2))
+        check_buffers(size, bytes_per_step(n2, q), dt=self.dt, duration=size * self.dt,
+                      what="Stepper.advance")  # fmt: skip
+        self._hist = h = history(size, n2, q)
+        self._Zk = h.Z
         self._Zp = self._Zk if self._to_phys is None else np.zeros((size, n2))
         self._rows = 0  # rows of _Zp that are stale (modal path converts on access)
-        self.F = np.zeros((size, q))
-        self.S = np.zeros((size, q), dtype=np.int8)
-        self.V = np.zeros((size, q))
-        self.iters = np.zeros(size, dtype=np.int32)
+        self.F, self.S, self.V, self.iters = h.F, h.S, h.V, h.iters
+
+    @property
+    def to_physical(self) -> np.ndarray | None:
+        """The map ``T`` of the stepper's own coordinates to ``[q; q_dot]`` (``kron(I2, Phi)``
+        when modal), or None when they are physical already."""
+        return self._to_phys
+
+    @property
+    def history(self) -> History:
+        """The kernel's ``History`` record of the last ``advance``: rows of the states in the
+        stepper's own coordinates (modal or physical), forces, status, velocities, counts."""
+        return self._hist
 
     @property
     def Z(self) -> np.ndarray:
@@ -203,26 +239,54 @@ class Stepper(StateAccess):
         self._v = np.zeros(q)
         self.ag_prev = float(ag0)
         self.step_count = 0
-        self._lu = np.zeros((max(q, 1), max(q, 1)))
-        self._piv = np.zeros(2 * max(q, 1), dtype=np.int64)
-        self._cache_mask = np.zeros(max(q, 1), dtype=np.bool_)
-        self._cache_m = np.array([-1], dtype=np.int64)
+        self._cache = solver_cache(q)
 
     def advance(self, ag: np.ndarray, capacity: np.ndarray) -> int:
         """Take ``len(ag)`` steps; ``ag[k]`` [m/s^2] is at the end of step k, ``capacity`` the
         multipliers, shape ``(len(ag), n_friction)``, both C-contiguous float64. Rows
-        ``[:len(ag)]`` of ``Z, F, S, V`` hold the results; returns ``len(ag)``."""
+        ``[:len(ag)]`` of ``Z, F, S, V`` hold the results; returns ``len(ag)``.
+
+        Raises
+        ------
+        ValueError
+            If the state is not finite after the block (naming the first such step and its
+            time); the stepper must then be reset.
+            Also if ``ag`` or ``capacity`` is not an array of the documented shape.
+        """
+        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray:
+            ag, capacity = self._checked(ag, capacity)
         m = ag.shape[0]
         if m > self._Zk.shape[0]:
             self._alloc(m)
-        self.ag_prev = run_steps(
-            *self._mats, *self._law, self._code, self._z, self._f, self.ag_prev, self._status,
-            self._v, ag, capacity, self._Zk, self.F, self.S, self.V, self.iters,
-            self._lu, self._piv, self._cache_mask, self._cache_m, self._work,
-        )  # fmt: skip
+        w = run_steps(self.step_model, self._z, self._f, self.ag_prev, self._status, self._v, ag,
+                      capacity, self._hist, self._cache, self._work)  # fmt: skip
         self._rows = m if self._to_phys is not None else 0
+        if w - w != 0.0:  # NaN: the kernel found the state not finite (inf - inf is NaN too)
+            self._raise_non_finite(m)
+        self.ag_prev = w
         self.step_count += m
         return m
+
+    def _checked(self, ag, capacity) -> tuple[np.ndarray, np.ndarray]:
+        """``ag`` and ``capacity`` of ``advance`` as C-contiguous float64 arrays, or an error
+        naming the argument."""
+        try:
+            ag = np.ascontiguousarray(ag, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"ag must be an array of floats, got {ag!r}") from None
+        if ag.ndim != 1:
+            raise ValueError(f"ag must be 1-D, got shape {ag.shape}")
+        return ag, capacity_schedule(capacity, ag.shape[0], self.model.n_friction)
+
+    def _raise_non_finite(self, m: int) -> None:
+        """The error of a block whose state left the floating-point range."""
+        bad = ~(np.isfinite(self._Zk[:m]).all(axis=1) & np.isfinite(self.F[:m]).all(axis=1))
+        k = int(np.argmax(bad)) if bad.any() else m - 1
+        step = self.step_count + k + 1
+        raise ValueError(
+            f"the state is not finite at step {step} (t = {step * self.dt:.6g} s): the ground "
+            "acceleration or the capacity multipliers are out of range; reset the stepper"
+        )
 
 
 def _stick_gain(D: np.ndarray, Cvv: np.ndarray) -> np.ndarray:
@@ -249,7 +313,14 @@ def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
     to a C-contiguous ``(n_steps, n_friction)`` array of non-negative multipliers."""
     if capacity is None:
         return np.ones((n_steps, n_friction))
-    c = np.asarray(capacity, dtype=float)
+    if isinstance(capacity, bool | np.bool_):
+        raise ValueError(f"capacity must be a number or an array of numbers, got {capacity!r}")
+    try:
+        c = np.asarray(capacity, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"capacity must be a number or an array of numbers, got {capacity!r}"
+        ) from None
     if c.ndim == 0 or c.shape == (n_friction,):
         c = np.broadcast_to(c, (n_steps, n_friction))
     elif c.shape != (n_steps, n_friction):
@@ -257,7 +328,7 @@ def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
             f"capacity must be a scalar, ({n_friction},) or ({n_steps}, {n_friction}), got shape {c.shape}"
         )
     if not np.all(np.isfinite(c)) or np.any(c < 0):
-        raise ValueError("capacity multipliers must be finite and non-negative")
+        raise ValueError(f"capacity multipliers must be finite and non-negative, got {capacity!r}")
     return np.ascontiguousarray(c)
 
 
@@ -303,12 +374,22 @@ def simulate(
 
     if not isinstance(ground_motion, GroundMotion):
         raise TypeError(f"ground_motion must be a GroundMotion, got {type(ground_motion).__name__}")
-    stepper = Stepper(bridge, dt, method, max_block=1, linear=linear)
+    dt = _number("dt", dt)
+    T = ground_motion.duration if duration is None else _number("duration", duration)
+    model = as_model(bridge)
+    n_steps = np.floor(T / dt + 1e-9)
+    # the histories of the stepper and of the result, and the time and ag arrays, per step
+    per_step = 2 * bytes_per_step(2 * model.n_dof, model.n_friction) + 8 * (3 + model.n_friction)
+    check_buffers(n_steps, per_step, dt=dt, duration=T, what="simulate")
+    n_steps = int(n_steps)
+    if n_steps < 1:
+        raise ValueError(
+            f"dt = {dt!r} s is longer than the duration {T!r} s"
+            + (" of the record" if duration is None else "")
+            + ": no step to take"
+        )
+    stepper = Stepper(model, dt, method, max_block=1, linear=linear)
     check_time_step(stepper.model, stepper.dt)
-    T = ground_motion.duration if duration is None else float(duration)
-    if not np.isfinite(T) or T <= 0:
-        raise ValueError(f"duration must be positive and finite, got {duration!r}")
-    n_steps = int(np.floor(T / stepper.dt + 1e-9))
     t = np.arange(n_steps + 1) * stepper.dt
     ag = ground_motion.sample(t)
     cap = capacity_schedule(capacity, n_steps, stepper.model.n_friction)
