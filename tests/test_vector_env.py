@@ -268,8 +268,8 @@ def test_bad_inputs_raise_before_the_solver():
     env.reset(seed=0)
     for _ in range(5):
         env.step(np.full((3, 2), 0.5, dtype=np.float32))
-    state = ("_z", "_f", "_status", "_v", "_w_prev", "_k", "_level", "_a_prev", "_peak", "_obs")
-    before = [getattr(env, s).copy() for s in state]
+    state = ("z", "f", "status", "v", "w_prev", "k", "level", "a_prev", "peak", "obs")  # VecState
+    before = [getattr(env._st, s).copy() for s in state]
     for bad in (np.nan, np.inf):
         a = np.full((3, 2), 0.5, dtype=np.float32)
         a[1, 1] = bad
@@ -280,7 +280,7 @@ def test_bad_inputs_raise_before_the_solver():
     with pytest.raises(ValueError, match="shape"):
         env.step(np.zeros(3, dtype=np.float32))
     for s, x in zip(state, before, strict=True):
-        np.testing.assert_array_equal(getattr(env, s), x, err_msg=s)
+        np.testing.assert_array_equal(getattr(env._st, s), x, err_msg=s)
     env.step(np.full((3, 2), 0.5, dtype=np.float32))  # still usable
     one = FPBBridgeVectorEnv(2, **SHORT)
     one.reset(seed=0)

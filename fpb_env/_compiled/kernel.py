@@ -10,8 +10,8 @@ One step: ``z_hat = A z + B0 f[k-1] + E0 ag[k-1] + E1 ag[k]``; ``v_hat = Cv z_ha
 balance gives ``f[k]`` from ``v = v_hat + D f``; ``z[k] = z_hat + B1 f[k]``.
 
 Storage (the ``StepModel`` of ``layout``, built by ``Stepper``): ``B0`` and ``B1`` are passed
-transposed, ``(q, 2n)``, so their products are contiguous sweeps; ``Cv`` only by its velocity columns, ``(q, n)`` (``v = B' q_dot``
-never reads a displacement).
+transposed, ``(q, 2n)``, so their products are contiguous sweeps; ``Cv`` only by its velocity
+columns, ``(q, n)`` (``v = B' q_dot`` never reads a displacement).
 
 A step that starts with every element stuck first tries to end so: ``f = K z_hat`` with
 ``K = -D^-1 Cv`` (``Stepper``: ``v = v_hat + D f = 0``), accepted when every ``|f_i|`` is within
@@ -31,6 +31,10 @@ from numba import njit, prange
 from .layout import FULL, MODAL, History, SolverCache, SolverWork  # noqa: F401  (FULL, MODAL: re-exported)
 from .shear_balance import EXACT, MU_ITERS, MU_TOL, _paper_step, solve_box
 
+#: a state entry [m, m/s] or force [N] beyond this is out of range: products of two such stay
+#: finite (the outputs, energies and observations computed from the state), NaN and inf are too
+STATE_LIMIT = 1e100
+
 # solve_box inlined into the core (the same source)
 _solve_box_i = njit(inline="always")(solve_box.py_func)
 
@@ -41,8 +45,8 @@ def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  
     ``StepModel`` ``mdl`` from the state ``z, f_prev, status, v`` (updated in place), into the
     rows of the ``History`` ``hist``, with the ``SolverCache`` ``cache`` and the ``SolverWork``
     ``work`` (one bridge's rows); inlined into ``run_steps``, ``run_batch`` and the vector env's
-    kernel, so all share these operations. Returns the last ag, or NaN if the state is not
-    finite at the end (the callers raise)."""
+    kernel, so all share these operations. Returns the last ag, or NaN if the state is out of
+    range at the end (not finite, or beyond ``STATE_LIMIT``; the callers raise)."""
     linear, A, a11, a12, a21, a22 = mdl.linear, mdl.A, mdl.a11, mdl.a12, mdl.a21, mdl.a22
     B0, B1, E0, E1, Cv, D, K = mdl.B0, mdl.B1, mdl.E0, mdl.E1, mdl.Cv, mdl.D, mdl.K
     W, mu_max, mu_min, rate, method = mdl.W, mdl.mu_max, mdl.mu_min, mdl.rate, mdl.method
@@ -141,11 +145,11 @@ def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  
             V[k, i] = v[i]
         iters[k] = n_it
         w_prev = wk
-    bad = 0.0  # x * 0 is 0 for a finite x and NaN for inf or NaN: one test per call
+    bad = 0.0  # one test per call; a NaN fails every comparison, so it counts as out of range
     for i in range(N):
-        bad += z[i] * 0.0
+        bad += 0.0 if abs(z[i]) < STATE_LIMIT else 1.0
     for i in range(q):
-        bad += f_prev[i] * 0.0
+        bad += 0.0 if abs(f_prev[i]) < STATE_LIMIT else 1.0
     return w_prev if bad == 0.0 else np.nan
 
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)

@@ -273,7 +273,8 @@ class EnvCore:
         val[lin_rows] = self._lin_ag[oidx[lin_rows]] * ag0
         act = okind == OBS_ACT
         val[act] = a_prev[oidx[act]]
-        out[:] = val * prog.oscale
+        with np.errstate(over="ignore"):  # a record out of range: the first step raises
+            out[:] = val * prog.oscale
         self.noise(out, rng)
         return out
 

@@ -96,7 +96,7 @@ class FPBBridgeEnv(gym.Env):
     def from_core(cls, core: EnvCore, render_mode: str | None = None) -> FPBBridgeEnv:
         """An env on an existing ``EnvCore`` (its configuration, not its state, is shared)."""
         env = cls.__new__(cls)
-        env._init_core(EnvCore(core.config), render_mode)
+        cls._init_core(env, EnvCore(core.config), render_mode)
         return env
 
     def _init_core(self, core: EnvCore, render_mode: str | None) -> None:
@@ -200,15 +200,15 @@ class FPBBridgeEnv(gym.Env):
         return obs, reward, terminated, truncated, info
 
     def _checked_action(self, action: Any) -> np.ndarray:
-        """``action`` as a float64 array of the action shape, or a ValueError naming both
-        shapes (no broadcasting: a short action is refused)."""
+        """``action`` as a float64 array of the action shape (a scalar for one channel), or a
+        ValueError naming both shapes (no broadcasting: a short action is refused)."""
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(
                 f"action must be an array of shape {self._act_shape}, got {action!r}"
             ) from None
-        if a.shape != self._act_shape:
+        if a.shape != self._act_shape and not (a.shape == () and self._act_shape == (1,)):
             raise ValueError(
                 f"action must have shape {self._act_shape}, got shape {a.shape}: {action!r}"
             )
