@@ -52,6 +52,8 @@ from .layout import (
     TERM_DISP,
     TERM_FORCE,
     TERM_SHEAR,
+    ActionMap,
+    EpisodeParams,
     MeasureProgram,
 )
 from .linalg import _mul
@@ -64,7 +66,8 @@ def _prepare(action, a_prev, level, amap, cap, out):  # pragma: no cover
 
     Returns False, changing nothing, if an entry of ``action`` is not finite.
     """
-    ctrl, lo, hi, decay, max_step = amap.ctrl, amap.lo, amap.hi, amap.decay, amap.max_step
+    am = ActionMap(*amap)  # the record, from itself or from its plain tuple
+    ctrl, lo, hi, decay, max_step = am.ctrl, am.lo, am.hi, am.decay, am.max_step
     n_act = action.size
     for i in range(n_act):
         if not np.isfinite(action[i]):
@@ -160,13 +163,14 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     the same sums), then ``lin`` over its nonzeros (CSR). ``prog`` is the ``MeasureProgram`` of
     ``measure_program``; the single env and the vector env both run this function.
     """
-    orow, lptr, lcol, lval, okind, oidx, oscale, law = (prog.orow, prog.lptr, prog.lcol, prog.lval,
-                                                        prog.okind, prog.oidx, prog.oscale, prog.law)  # fmt: skip
+    pg = MeasureProgram(*prog)  # the record, from itself or from its plain tuple
+    orow, lptr, lcol, lval, okind, oidx, oscale, law = (pg.orow, pg.lptr, pg.lcol, pg.lval, pg.okind,
+                                                        pg.oidx, pg.oscale, pg.law)  # fmt: skip
     n_pr = orow.size
     sub = cap.shape[0]
     n2 = zk.shape[1]
     n = n2 // 2
-    n_piers, n_ar, dev = prog.n_piers, prog.n_abutment, prog.device
+    n_piers, n_ar, dev = pg.n_piers, pg.n_abutment, pg.device
     i_ar = PEAK_AR_BLOCK * n_piers
     i_fd = i_ar + PEAK_FD_OFFSET
     n_lin = lptr.size - 1
@@ -176,7 +180,7 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     fab = 0.0
     slide = 0.0
     for k in range(sub):
-        _rows4(prog.Om4, zk[k], 0, n, orow, y)
+        _rows4(pg.Om4, zk[k], 0, n, orow, y)
         for i in range(n_piers):  # y holds VP, MP, DP, DB of each pier, then the AR rows
             vp = abs(y[i])
             mp = abs(y[n_piers + i])
@@ -200,12 +204,12 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
             fdev = max(fdev, fd)
             peak[i_fd] = max(peak[i_fd], fd)
     last = sub - 1
-    Z = Zs if prog.convert else zk
-    if prog.convert:
-        _rows4(prog.Td, zk[last], 0, n, prog.dsel, Zs[last])
-        _rows4(prog.Tv, zk[last], n, n, prog.vsel, Zs[last])
+    Z = Zs if pg.convert else zk
+    if pg.convert:
+        _rows4(pg.Td, zk[last], 0, n, pg.dsel, Zs[last])
+        _rows4(pg.Tv, zk[last], n, n, pg.vsel, Zs[last])
     for i in range(n_lin):
-        acc = prog.lag[i] * ag[off + sub]
+        acc = pg.lag[i] * ag[off + sub]
         for p in range(lptr[i], lptr[i + 1]):
             j = lcol[p]
             if j < n2:
@@ -240,7 +244,7 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     out[OUT_FORCE] = fdev / 1000.0
     out[OUT_ABUTMENT] = fab / 1000.0
     out[OUT_SLIDING] = slide
-    _reward_terms(prog, shear, disp, fdev, out)
+    _reward_terms(pg, shear, disp, fdev, out)
 
 
 @njit(inline="always")
@@ -259,10 +263,11 @@ def _reward_terms(prog, shear, disp, fdev, out):  # pragma: no cover
 
 
 @njit(inline="always")
-def _finish(out, kb, n_ctrl, ep, info):  # pragma: no cover
+def _finish(out, kb, n_ctrl, params, info):  # pragma: no cover
     """Episode end, reward and step info of control step ``kb`` (1-based) of ``n_ctrl``, with
-    the ``EpisodeParams`` ``ep``; ``info`` (``N_INFO``, a column of the vector env's matrix)
+    the ``EpisodeParams`` ``params``; ``info`` (``N_INFO``, a column of the vector env's matrix)
     gets the rows ``INFO_*``. Returns (reward, terminated, truncated)."""
+    ep = EpisodeParams(*params)  # the record, from itself or from its plain tuple
     te = out[OUT_SLIDING] > ep.displacement_capacity
     tr = kb >= n_ctrl and not te
     if kb >= ep.max_steps:  # the registration's TimeLimit safety cap (vector env)
@@ -291,7 +296,8 @@ def _post(Zp, zk, Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, prog, a_prev, y, 
           draws, kb, n_ctrl, ep, info):  # fmt: skip  # pragma: no cover
     """Copy one control step into the episode buffers; observation, reward terms, peaks, the
     noise ``draws`` (``add_noise``) and the episode end (``_finish``): returns (reward,
-    terminated, truncated), ``info`` gets the step info rows.
+    terminated, truncated), ``info`` gets the step info rows. ``prog`` and ``ep`` (the
+    ``EpisodeParams``) as plain tuples (``layout.plain``: a faster call).
 
     ``Zp`` the physical states of the substeps (recorded), ``zk`` the stepper's own (measured,
     ``Zs`` a work block of their shape). Every substep evaluates the rows ``prow`` of
@@ -303,7 +309,7 @@ def _post(Zp, zk, Zs, Fs, Vs, Ss, its, cap, ag, off, X, S, It, prog, a_prev, y, 
     """
     _record(Zp, Fs, Vs, Ss, its, cap, off, X, S, It)
     _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak)
-    add_noise(obs, ep.noise_std, draws)
+    add_noise(obs, EpisodeParams(*ep).noise_std, draws)
     return _finish(out, kb, n_ctrl, ep, info)
 
 

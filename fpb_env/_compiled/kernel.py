@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .layout import FULL, MODAL, History, SolverCache, SolverWork  # noqa: F401  (FULL, MODAL: re-exported)
+from .layout import FULL, MODAL, History, SolverCache, SolverWork, StepModel  # noqa: F401  (FULL, MODAL)
 from .shear_balance import EXACT, MU_ITERS, MU_TOL, _paper_step, solve_box
 
 #: a state entry [m, m/s] or force [N] beyond this is out of range: products of two such stay
@@ -178,6 +178,9 @@ def hist_row(hist, t):  # pragma: no cover
 # Both entry points run the core without reference counting (``_nrt=False``; the arrays are the
 # caller's and nothing is allocated): with it, every array access through the inlined core's
 # tuples cost atomic count updates, 2.5-3x the step itself (single bridge, isolated, Kobe).
+# They take the records as plain tuples (``layout.plain``) and name them again inside
+# (``StepModel(*mdl)``: free): numba's dispatcher types a plain tuple in C, a NamedTuple in
+# Python, about 1.5 us more per record and call.
 @njit(cache=True, _nrt=False)
 def run_steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
@@ -186,20 +189,25 @@ def run_steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
     ``mdl`` is the ``StepModel``; ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the
     multipliers; the rows of the ``History`` ``hist`` receive the states, forces, status, sliding
     velocities and solver counts; ``cache`` is the bridge's ``SolverCache``, ``work`` its
-    ``SolverWork``. Returns the last ag (the next call's ``w_prev``), or NaN if the state is not
-    finite at the end.
+    ``SolverWork`` (the records as plain tuples). Returns the last ag (the next call's
+    ``w_prev``), or NaN if the state is out of range at the end.
     """
-    return _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
+    return _steps(StepModel(*mdl), z, f_prev, w_prev, status, v, w, cap_mult, History(*hist),
+                  SolverCache(*cache), SolverWork(*work))  # fmt: skip
 
 
 @njit(cache=True, _nrt=False)
-def _batch_chunk(lo, hi, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist,
+def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist,
                  work):  # fmt: skip  # pragma: no cover
-    """Bridges ``lo ... hi - 1`` of ``run_batch`` with one chunk's work rows."""
-    its = hist.iters
+    """Bridges ``lo ... hi - 1`` of ``run_batch`` with the work rows ``t``."""
+    m = StepModel(*mdl)
+    c = SolverCache(*cache)
+    h = hist_row(History(*hist), t)
+    wk = work_row(SolverWork(*work), t)
+    its = h.iters
     for b in range(lo, hi):
-        w_prev[b] = _steps(mdl, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b],
-                           hist, cache_row(cache, b), work)  # fmt: skip
+        w_prev[b] = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                           cache_row(c, b), wk)  # fmt: skip
         total = 0
         for k in range(w.shape[1]):
             total += its[k]
@@ -211,15 +219,15 @@ def run_batch(mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_ch
               work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
 
-    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is not finite
+    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is out of range
     at the end), ``status[b]``, ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers
     ``cap_mult[b, k]``, LU cache row ``b`` of ``cache``; ``iters[b]`` sums the solver counts.
     The bridges are split into ``n_chunks`` contiguous chunks (one per thread), chunk ``c``
     using row ``c * CHUNK_STRIDE`` of the ``History`` rows ``hist`` (each ``(rows, >=
     w.shape[1], ...)``) and of the ``SolverWork`` rows ``work``. Only the final state is kept.
+    The records (``StepModel``, ``SolverCache``, ``History``, ``SolverWork``) as plain tuples.
     """
     nb = z.shape[0]
     for c in prange(n_chunks):
-        t = c * CHUNK_STRIDE
-        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, mdl, z, f_prev, w_prev, status,
-                     v, w, cap_mult, iters, cache, hist_row(hist, t), work_row(work, t))  # fmt: skip
+        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev,
+                     w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip

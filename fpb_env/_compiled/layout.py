@@ -240,6 +240,21 @@ class VecWork(NamedTuple):
     sol: np.ndarray
 
 
+def plain(record: tuple) -> tuple:
+    """A record as the plain tuple the compiled entry points take (they name it again inside:
+    numba's dispatcher types a plain tuple in C, a NamedTuple in Python, ~1.5 us per call)."""
+    return tuple(record)
+
+
+def entry_point(dispatcher: Any, *args: Any) -> Any:
+    """The compiled entry point of the numba ``dispatcher`` for the types of ``args`` (loaded
+    from the cache or compiled now): called with arguments of exactly these types (the same
+    dtypes, dimensions and layouts; arrays may be other arrays of the same type), it skips the
+    dispatcher's type resolution, about 0.1 us per array. For the envs' own per-step calls,
+    whose arguments are their own buffers; anything else goes through the dispatcher."""
+    return dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
+
+
 # --- factories ---------------------------------------------------------------------------------
 def step_model(**fields: Any) -> StepModel:
     """A ``StepModel`` with C-contiguous arrays (the fields by name)."""

@@ -38,7 +38,20 @@ from numba import njit, prange
 
 from .env_kernels import _finish, _measure, _prepare, add_noise
 from .kernel import _steps
-from .layout import INFO_KEYS, N_OUT, History, SolverCache, SolverWork  # noqa: F401  (re-exported)
+from .layout import (  # noqa: F401  (re-exported)
+    INFO_KEYS,
+    N_OUT,
+    ActionMap,
+    EpisodeParams,
+    History,
+    MeasureProgram,
+    SolverCache,
+    SolverWork,
+    StepModel,
+    VecResults,
+    VecState,
+    VecWork,
+)
 
 THREAD_STRIDE = 128  # row spacing of the per-thread work arrays: no false sharing
 #: added to ``vec_step``'s count of ended episodes for each bridge whose state is not finite
@@ -100,9 +113,11 @@ def _chunk(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep):  # p
     """Bridges ``lo ... hi - 1`` with the work row ``t``: one call per chunk, not per bridge
     (a call passes the argument records by value: ~100 ns a bridge); returns the episodes
     ended (plus ``NON_FINITE`` per bridge whose state is not finite)."""
+    a, m, p, s = ActionMap(*amap), StepModel(*mdl), MeasureProgram(*prog), VecState(*st)
+    r, w, e = VecResults(*res), VecWork(*work), EpisodeParams(*ep)
     ended = 0
     for b in range(lo, hi):
-        ended += _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep)
+        ended += _one(b, t, active, actions, a, m, p, s, r, w, e)
     return ended
 
 
@@ -118,7 +133,8 @@ def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # 
     peaks, and the standard normal noise drawn ahead: row ``noise[b, noise_ptr[b]]``, times
     ``ep.noise_std``, is added to the sensor entries), ``res`` the ``VecResults`` (``done[b]``
     set when the episode ends, column ``b`` of ``info`` the rows ``INFO_*``), ``work`` the
-    ``VecWork`` (row ``t`` for the chunk ``t / THREAD_STRIDE``), ``ep`` the ``EpisodeParams``.
+    ``VecWork`` (row ``t`` for the chunk ``t / THREAD_STRIDE``), ``ep`` the ``EpisodeParams``:
+    all as plain tuples (``layout.plain``; ``_chunk`` names them again).
 
     Returns the number of episodes that ended plus ``NON_FINITE`` times the number of bridges
     whose state is not finite, or -1, stepping nothing, if an entry of ``actions`` is not
@@ -131,7 +147,7 @@ def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # 
                 return -1
     ended = 0
     if parallel:  # one chunk of bridges per row of the work arrays
-        n_chunks = work.out.shape[0] // THREAD_STRIDE
+        n_chunks = VecWork(*work).out.shape[0] // THREAD_STRIDE
         for c in prange(n_chunks):
             ended += _chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE, active,
                             actions, amap, mdl, prog, st, res, work, ep)  # fmt: skip

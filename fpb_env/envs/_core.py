@@ -292,7 +292,7 @@ class EnvCore:
 
     def step_info(self, row: list[float]) -> dict[str, Any]:
         """The ``info`` of a step from its ``INFO_*`` row (``env_kernels._finish``)."""
-        return dict(zip(INFO_KEYS, row, strict=True))
+        return _info_dict(row)
 
     def peaks(self, peak: np.ndarray) -> dict[str, float]:
         """The episode peaks from the kernel's running maxima, as ``SimulationResult.peaks()``."""
@@ -300,3 +300,13 @@ class EnvCore:
 
 
 _NO_DRAWS = np.zeros(0)
+
+
+def _dict_of(keys: tuple[str, ...]):
+    """``row -> {keys[0]: row[0], ...}`` as one dict display (twice as fast as ``dict(zip())``,
+    and the single env builds one per step)."""
+    body = ", ".join(f"{k!r}: row[{i}]" for i, k in enumerate(keys))
+    return eval(f"lambda row: {{{body}}}")  # noqa: S307  (keys are the module's constants)
+
+
+_info_dict = _dict_of(INFO_KEYS)

@@ -15,7 +15,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from .._compiled.layout import INFO_KEYS, clear_cache, vec_cache, vec_results, vec_state, vec_work
+from .._compiled.layout import INFO_KEYS, clear_cache, plain, vec_cache, vec_results, vec_state, vec_work
 from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step
 from .._threads import _ctl as _blas_controller
 from ..sim.limits import check_buffers
@@ -64,6 +64,14 @@ class VecRows:
         self._n_done, self._n_auto = N, 0  # their counts
         self._all = np.ones(N, dtype=np.bool_)
         self.ground_motions: list[Any] = [None] * N
+        self._pack()
+
+    def _pack(self) -> None:
+        """The records as the plain tuples ``vec_step`` takes (again when one is rebuilt)."""
+        core = self.core
+        self._kargs = tuple(plain(r) for r in (core.action_map, core.stepper.step_model,
+                                               core.program, self._st, self._res, self._work,
+                                               self._ep))  # fmt: skip
 
     @property
     def single_env(self):
@@ -140,6 +148,7 @@ class VecRows:
             wide = np.zeros((self.num_envs, width))
             wide[:, : st.ag.shape[1]] = st.ag
             self._st = st = st._replace(ag=wide)  # the record is rebuilt, not re-packed
+            self._pack()
         st.ag[i, :n] = ep.ag
         for a in (st.z, st.f, st.status, st.v, st.peak):
             a[i] = 0
@@ -191,9 +200,7 @@ class VecRows:
             raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got {active!r}")
         if self._ep.noise_std > 0.0:
             self._streams.refill(active)
-        core = self.core
-        ended = vec_step(self.parallel, active, a, core.action_map, core.stepper.step_model,
-                         core.program, self._st, self._res, self._work, self._ep)  # fmt: skip
+        ended = vec_step(self.parallel, active, a, *self._kargs)
         if ended < 0:
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
             raise ValueError(f"actions must be finite; sub-env(s) {bad.tolist()} got {a[bad].tolist()}")

@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 from .._compiled.env_kernels import _post, _prepare
-from .._compiled.layout import N_INFO, N_OUT
+from .._compiled.layout import N_INFO, N_OUT, entry_point, plain
 from ..model.bridge import BridgeSpec
 from ..motion.ground_motion import GroundMotion
 from ..sim.results import SimulationResult
@@ -119,6 +119,11 @@ class FPBBridgeEnv(gym.Env):
         self._level0, self._a0 = c.controls.level0, c.controls.a0
         self._level = self._level0.copy()
         self._a_prev = self._a0.copy()
+        # the kernels' records as the plain tuples they take (a faster call)
+        self._k_amap, self._k_prog, self._k_ep = (plain(core.action_map), plain(core.program),
+                                                  plain(core.episode))  # fmt: skip
+        self._noisy = c.obs_noise_std > 0.0
+        self._no_draws = np.zeros(0)
         self._action = np.zeros(core.n_act)
         self._act_shape = (core.n_act,)
         self._out = np.zeros(N_OUT)
@@ -135,9 +140,28 @@ class FPBBridgeEnv(gym.Env):
         self._row_bytes = 8 * (n2 + 3 * q) + q + 4
         self._ag = np.zeros(1)
         self._k, self._n_ctrl, self._done = 0, 0, True
+        self._fast_kernels()
         self.ground_motion: GroundMotion | None = None
         self._reset_info: dict[str, Any] = {}
         self._fig = None
+
+    def _fast_kernels(self) -> None:
+        """The entry points of ``_prepare`` (a float32 and a float64 action) and ``_post`` for
+        this env's argument types (``layout.entry_point``: no type dispatch per step)."""
+        st, a = self.stepper, self._action
+        self._prepare = {np.dtype(dt): entry_point(_prepare, a.astype(dt), self._a_prev, self._level,
+                                                   self._k_amap, self._cap, self._out)
+                         for dt in (np.float32, np.float64)}  # fmt: skip
+        self._post = entry_point(
+            _post, st.Z, st.history.Z, self._Zs, st.F, st.V, st.S, st.iters, self._cap, self._ag, 0,
+            self._X, self._S, self._It, self._k_prog, self._a_prev, self._y,
+            np.zeros(1, np.float32), self._out, self._peak, self._no_draws, 0, 0, self._k_ep,
+            self._info,
+        )  # fmt: skip
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._fast_kernels()  # entry points are not pickled
 
     # --- Gymnasium API --------------------------------------------------------------------
     @property
@@ -175,23 +199,24 @@ class FPBBridgeEnv(gym.Env):
         if self._done:
             raise RuntimeError("the episode has ended (or never started): call reset()")
         a = action
-        # fast path: a 1-D float32/float64 array goes to the kernel as is (no copy)
-        if type(a) is not np.ndarray or a.shape != self._act_shape or a.dtype.char not in "fd":
+        # fast path: a contiguous 1-D float32/float64 array goes to the kernel as is (no copy)
+        if type(a) is not np.ndarray or a.shape != self._act_shape or a.dtype not in self._prepare \
+                or not a.flags.c_contiguous:  # fmt: skip
             a = self._checked_action(action)
         core, out = self.core, self._out
-        if not _prepare(a, self._a_prev, self._level, core.action_map, self._cap, out):
+        if not self._prepare[a.dtype](a, self._a_prev, self._level, self._k_amap, self._cap, out):
             raise ValueError(f"action must be finite, got {action!r}")
         sub = self.substeps
         off = self._k * sub
         st = self.stepper
         st.advance(self._ag[off + 1 : off + 1 + sub], self._cap)
         obs = np.empty(core.n_obs, dtype=np.float32)
-        draws = core.noise_draws(self.np_random)
+        draws = core.noise_draws(self.np_random) if self._noisy else self._no_draws
         self._k += 1
-        reward, terminated, truncated = _post(
+        reward, terminated, truncated = self._post(
             st.Z, st.history.Z, self._Zs, st.F, st.V, st.S, st.iters, self._cap, self._ag, off,
-            self._X, self._S, self._It, core.program, self._a_prev, self._y, obs, out, self._peak,
-            draws, self._k, self._n_ctrl, core.episode, self._info,
+            self._X, self._S, self._It, self._k_prog, self._a_prev, self._y, obs, out, self._peak,
+            draws, self._k, self._n_ctrl, self._k_ep, self._info,
         )  # fmt: skip
         info = core.step_info(self._info.tolist())
         if terminated or truncated:
@@ -264,4 +289,6 @@ class FPBBridgeEnv(gym.Env):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_fig"] = None
+        for key in ("_prepare", "_post"):
+            state.pop(key, None)
         return state

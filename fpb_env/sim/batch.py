@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from .._compiled.kernel import CHUNK_STRIDE, run_batch
-from .._compiled.layout import clear_cache, history, solver_cache, solver_work
+from .._compiled.layout import clear_cache, history, plain, solver_cache, solver_work
 from .limits import check_buffers
 from .simulator import StateAccess, Stepper, bytes_per_step
 
@@ -94,9 +94,9 @@ class BatchStepper(StateAccess):
         if m > self._hist.Z.shape[1]:
             self._hist = self._history(m)
         n_chunks = max(1, min(self.n_bridges, numba.get_num_threads()))
-        run_batch(self.single.step_model, self._z, self._f, self._w_prev, self._status, self._v,
-                  ag, capacity, self.iterations, self._cache, n_chunks, self._hist,
-                  self._work)  # fmt: skip
+        run_batch(plain(self.single.step_model), self._z, self._f, self._w_prev, self._status,
+                  self._v, ag, capacity, self.iterations, plain(self._cache), n_chunks,
+                  plain(self._hist), plain(self._work))  # fmt: skip
         self.step_count += m
         bad = np.isnan(self._w_prev)  # the kernel's mark of a state that is not finite
         if bad.any():

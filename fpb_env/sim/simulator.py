@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg
 
 from .._compiled.kernel import run_steps
-from .._compiled.layout import FULL, MODAL, History, history, solver_cache, solver_work, step_model
+from .._compiled.layout import FULL, MODAL, History, StepModel, history, plain, solver_cache, solver_work, step_model
 from .._compiled.linalg import _mul
 from .._compiled.shear_balance import EXACT, PAPER
 from .._threads import single_blas
@@ -189,7 +189,7 @@ class Stepper(StateAccess):
             mu_max=np.array([e.mu_max for e in fr]), mu_min=np.array([e.mu_min for e in fr]),
             rate=np.array([e.rate for e in fr]), method=METHODS[method],
         )  # fmt: skip
-        self._work = solver_work(q, 2 * n)
+        self._work = plain(solver_work(q, 2 * n))
         self._alloc(max_block)
         self.reset()
 
@@ -198,6 +198,7 @@ class Stepper(StateAccess):
         check_buffers(size, bytes_per_step(n2, q), dt=self.dt, duration=size * self.dt,
                       what="Stepper.advance")  # fmt: skip
         self._hist = h = history(size, n2, q)
+        self._khist = plain(h)
         self._Zk = h.Z
         self._Zp = self._Zk if self._to_phys is None else np.zeros((size, n2))
         self._rows = 0  # rows of _Zp that are stale (modal path converts on access)
@@ -208,6 +209,16 @@ class Stepper(StateAccess):
         """The map ``T`` of the stepper's own coordinates to ``[q; q_dot]`` (``kron(I2, Phi)``
         when modal), or None when they are physical already."""
         return self._to_phys
+
+    @property
+    def step_model(self) -> StepModel:
+        """The constant record of the compiled step (``layout.StepModel``)."""
+        return self._model
+
+    @step_model.setter
+    def step_model(self, model: StepModel) -> None:
+        self._model = model
+        self._kmodel = plain(model)  # the form the kernel takes
 
     @property
     def history(self) -> History:
@@ -239,7 +250,7 @@ class Stepper(StateAccess):
         self._v = np.zeros(q)
         self.ag_prev = float(ag0)
         self.step_count = 0
-        self._cache = solver_cache(q)
+        self._cache = plain(solver_cache(q))
 
     def advance(self, ag: np.ndarray, capacity: np.ndarray) -> int:
         """Take ``len(ag)`` steps; ``ag[k]`` [m/s^2] is at the end of step k, ``capacity`` the
@@ -258,8 +269,8 @@ class Stepper(StateAccess):
         m = ag.shape[0]
         if m > self._Zk.shape[0]:
             self._alloc(m)
-        w = run_steps(self.step_model, self._z, self._f, self.ag_prev, self._status, self._v, ag,
-                      capacity, self._hist, self._cache, self._work)  # fmt: skip
+        w = run_steps(self._kmodel, self._z, self._f, self.ag_prev, self._status, self._v, ag,
+                      capacity, self._khist, self._cache, self._work)  # fmt: skip
         self._rows = m if self._to_phys is not None else 0
         if w - w != 0.0:  # NaN: the kernel found the state not finite (inf - inf is NaN too)
             self._raise_non_finite(m)
