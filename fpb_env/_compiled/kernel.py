@@ -205,13 +205,18 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
     h = hist_row(History(*hist), t)
     wk = work_row(SolverWork(*work), t)
     its = h.iters
+    bad = 0
     for b in range(lo, hi):
-        w_prev[b] = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
-                           cache_row(c, b), wk)  # fmt: skip
+        wb = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                    cache_row(c, b), wk)  # fmt: skip
+        w_prev[b] = wb
+        if wb != wb:  # NaN: out of range
+            bad += 1
         total = 0
         for k in range(w.shape[1]):
             total += its[k]
         iters[b] += total
+    return bad
 
 
 @njit(cache=True, parallel=True)
@@ -226,8 +231,11 @@ def run_batch(mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_ch
     using row ``c * CHUNK_STRIDE`` of the ``History`` rows ``hist`` (each ``(rows, >=
     w.shape[1], ...)``) and of the ``SolverWork`` rows ``work``. Only the final state is kept.
     The records (``StepModel``, ``SolverCache``, ``History``, ``SolverWork``) as plain tuples.
+    Returns the number of bridges whose state is out of range.
     """
     nb = z.shape[0]
+    bad = 0
     for c in prange(n_chunks):
-        _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev,
+        bad += _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev,
                      w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip
+    return bad

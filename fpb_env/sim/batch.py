@@ -12,9 +12,11 @@ import numba
 import numpy as np
 
 from .._compiled.kernel import CHUNK_STRIDE, run_batch
-from .._compiled.layout import clear_cache, history, plain, solver_cache, solver_work
+from .._compiled.layout import clear_cache, entry_point, history, plain, solver_cache, solver_work
 from .limits import check_buffers
 from .simulator import StateAccess, Stepper, bytes_per_step
+
+_F8 = np.dtype(np.float64)
 
 
 class BatchStepper(StateAccess):
@@ -44,14 +46,41 @@ class BatchStepper(StateAccess):
         self._rows = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE
         self._work = solver_work(self.model.n_friction, 2 * self.model.n_dof, self._rows)
         self._hist = self._history(4)
+        self._kwork = plain(self._work)
+        self._steps = 0  # steps taken by the whole batch; a bridge's own count is since its reset
         self.reset()
+        self._fast_kernel()
+
+    def _fast_kernel(self) -> None:
+        """``run_batch``'s entry point for this batch's argument types (``layout.entry_point``;
+        ``advance`` passes only C-contiguous float64 ``ag`` and ``capacity``)."""
+        N, q = self.n_bridges, self.model.n_friction
+        self._run = entry_point(run_batch, self.single.kernel_model, self._z, self._f, self._w_prev,
+                                self._status, self._v, np.zeros((N, 1)), np.zeros((N, 1, q)),
+                                self.iterations, self._kcache, 1, self._khist, self._kwork)  # fmt: skip
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_run", None)  # a compiled entry point is not pickled
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fast_kernel()
+
+    @property
+    def step_count(self) -> np.ndarray:
+        """Steps each bridge has taken since its reset."""
+        return self._steps - self._start
 
     def _history(self, m: int):
         """History rows of one ``advance`` call of ``m`` steps, one per chunk (overwritten)."""
         r, n2, q = self._rows, 2 * self.model.n_dof, self.model.n_friction
         check_buffers(r * m, bytes_per_step(n2, q), dt=self.dt, duration=m * self.dt,
                       what="BatchStepper.advance")  # fmt: skip
-        return history(m, n2, q, r)
+        h = history(m, n2, q, r)
+        self._khist = plain(h)  # the kernel's form (layout.plain)
+        return h
 
     def reset(self, index: np.ndarray | None = None, ag0: np.ndarray | float = 0.0) -> None:
         """Bring all bridges (or those in ``index``) back to rest at t = 0."""
@@ -63,15 +92,16 @@ class BatchStepper(StateAccess):
             self._status = np.zeros((N, q), dtype=np.int8)
             self._v = np.zeros((N, q))
             self._cache = solver_cache(q, N)
+            self._kcache = plain(self._cache)
             self.iterations = np.zeros(N, dtype=np.int64)
-            self.step_count = np.zeros(N, dtype=np.int64)  #: steps taken since each reset
+            self._start = np.zeros(N, dtype=np.int64)
             index = slice(None)
         for a in (self._z, self._f, self._v, self._status):
             a[index] = 0
         clear_cache(self._cache, index)
         self._w_prev[index] = ag0
         self.iterations[index] = 0
-        self.step_count[index] = 0
+        self._start[index] = self._steps
 
     def advance(self, ag: np.ndarray, capacity: np.ndarray) -> None:
         """Take ``ag.shape[1]`` steps on every bridge; ``ag`` (N, m) [m/s^2] at the step ends,
@@ -90,17 +120,20 @@ class BatchStepper(StateAccess):
                 f"ag must be an array of shape ({N}, m) and capacity ({N}, m, {q}), got "
                 f"{getattr(ag, 'shape', ag)!r} and {getattr(capacity, 'shape', capacity)!r}"
             )
+        if ag.dtype != _F8 or capacity.dtype != _F8 or not (ag.flags.c_contiguous
+                                                             and capacity.flags.c_contiguous):  # fmt: skip
+            ag = np.ascontiguousarray(ag, dtype=float)
+            capacity = np.ascontiguousarray(capacity, dtype=float)
         m = ag.shape[1]
         if m > self._hist.Z.shape[1]:
             self._hist = self._history(m)
         n_chunks = max(1, min(self.n_bridges, numba.get_num_threads()))
-        run_batch(plain(self.single.step_model), self._z, self._f, self._w_prev, self._status,
-                  self._v, ag, capacity, self.iterations, plain(self._cache), n_chunks,
-                  plain(self._hist), plain(self._work))  # fmt: skip
-        self.step_count += m
-        bad = np.isnan(self._w_prev)  # the kernel's mark of a state that is not finite
-        if bad.any():
-            i = np.flatnonzero(bad)
+        bad = self._run(self.single.kernel_model, self._z, self._f, self._w_prev, self._status, self._v,
+                        ag, capacity, self.iterations, self._kcache, n_chunks, self._khist,
+                        self._kwork)  # fmt: skip
+        self._steps += m
+        if bad:
+            i = np.flatnonzero(np.isnan(self._w_prev))  # the kernel's mark
             k = int(self.step_count[i[0]])
             raise ValueError(
                 f"the state of bridge(s) {i.tolist()} is not finite at step {k} (t = "

@@ -15,7 +15,18 @@ import numpy as np
 import scipy.linalg
 
 from .._compiled.kernel import run_steps
-from .._compiled.layout import FULL, MODAL, History, StepModel, history, plain, solver_cache, solver_work, step_model
+from .._compiled.layout import (
+    FULL,
+    MODAL,
+    History,
+    StepModel,
+    entry_point,
+    history,
+    plain,
+    solver_cache,
+    solver_work,
+    step_model,
+)
 from .._compiled.linalg import _mul
 from .._compiled.shear_balance import EXACT, PAPER
 from .._threads import single_blas
@@ -27,6 +38,7 @@ from .limits import check_buffers
 from .state_space import ContinuousSystem, continuous_system, discretize
 
 METHODS = {"exact": EXACT, "paper": PAPER}
+_F8 = np.dtype(np.float64)
 
 
 def as_model(bridge: BridgeSpec | StructuralModel) -> StructuralModel:
@@ -151,6 +163,7 @@ class Stepper(StateAccess):
         dt = _number("dt", dt)
         max_block = _count("max_block", max_block)
         self.model = m = as_model(bridge)
+        self._q = m.n_friction
         self.dt = dt
         self.method = method
         self.system = continuous_system(m)
@@ -192,6 +205,24 @@ class Stepper(StateAccess):
         self._work = plain(solver_work(q, 2 * n))
         self._alloc(max_block)
         self.reset()
+        self._fast_kernel()
+
+    def _fast_kernel(self) -> None:
+        """``run_steps``'s entry point for this stepper's argument types (``layout.entry_point``;
+        ``advance`` passes only C-contiguous float64 ``ag`` and ``capacity``)."""
+        q = self.model.n_friction
+        self._run = entry_point(run_steps, self._kmodel, self._z, self._f, 0.0, self._status,
+                                self._v, np.zeros(1), np.zeros((1, q)), self._khist, self._cache,
+                                self._work)  # fmt: skip
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_run", None)  # a compiled entry point is not pickled
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fast_kernel()
 
     def _alloc(self, size: int) -> None:
         n2, q = 2 * self.model.n_dof, self.model.n_friction
@@ -219,6 +250,11 @@ class Stepper(StateAccess):
     def step_model(self, model: StepModel) -> None:
         self._model = model
         self._kmodel = plain(model)  # the form the kernel takes
+
+    @property
+    def kernel_model(self) -> tuple:
+        """``step_model`` as the plain tuple the compiled entry points take (``layout.plain``)."""
+        return self._kmodel
 
     @property
     def history(self) -> History:
@@ -264,12 +300,14 @@ class Stepper(StateAccess):
             time); the stepper must then be reset.
             Also if ``ag`` or ``capacity`` is not an array of the documented shape.
         """
-        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray:
+        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray or ag.ndim != 1 or ag.dtype != _F8 \
+                or capacity.dtype != _F8 or capacity.shape != (ag.shape[0], self._q) \
+                or not (ag.flags.c_contiguous and capacity.flags.c_contiguous):  # fmt: skip
             ag, capacity = self._checked(ag, capacity)
         m = ag.shape[0]
         if m > self._Zk.shape[0]:
             self._alloc(m)
-        w = run_steps(self._kmodel, self._z, self._f, self.ag_prev, self._status, self._v, ag,
+        w = self._run(self._kmodel, self._z, self._f, self.ag_prev, self._status, self._v, ag,
                       capacity, self._khist, self._cache, self._work)  # fmt: skip
         self._rows = m if self._to_phys is not None else 0
         if w - w != 0.0:  # NaN: the kernel found the state not finite (inf - inf is NaN too)
