@@ -2,7 +2,7 @@
 
 One frame: the elevation with the deformed shape (horizontal displacements exaggerated
 ``EXAGGERATION`` times), the bearing hysteresis so far (sliding [cm] against bearing shear [kN])
-and the pier-shear history [kN]. The figure is kept on ``env._fig`` between frames.
+and the pier-shear history [kN]. The env keeps the figure between frames (``fig`` in, out).
 """
 
 from __future__ import annotations
@@ -20,8 +20,11 @@ if TYPE_CHECKING:  # pragma: no cover
 EXAGGERATION = 20.0  # [-] horizontal displacement magnification in the elevation
 
 
-def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
-    """Draw the current state with matplotlib (Agg, imported lazily)."""
+def _render_frame(env: FPBBridgeEnv, X: np.ndarray, bearings: list[int],
+                  fig_art: tuple | None) -> tuple[np.ndarray, tuple]:  # fmt: skip
+    """Draw the episode so far, ``X`` its rows of the env's buffer ``[z, f, v, cap]`` (at least
+    one), ``bearings`` the friction indices of the bearings, with matplotlib (Agg, imported
+    lazily); returns the frame and ``(figure, artists)`` for the next call."""
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
@@ -33,13 +36,12 @@ def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
     spec = m.spec
     n, q = m.n_dof, m.n_friction
     n_piers = spec.n_piers
-    rows = env._k * env.substeps + 1 if env.ground_motion is not None else 1
-    X = env._X[:rows] if env._X.shape[0] else np.zeros((1, 2 * n + 3 * q))
+    rows = X.shape[0]
     # einsum, not BLAS: no thread start-up (and spinning threads) per frame
     Y = np.einsum("tj,oj->to", X[:, :n], m.outputs)
     col = {lab: i for i, lab in enumerate(m.output_labels)}
     t = np.arange(rows) * env.sim_dt
-    if env._fig is None:
+    if fig_art is None:
         fig = Figure(figsize=(6.4, 4.8), dpi=100)
         FigureCanvasAgg(fig)
         gs = fig.add_gridspec(2, 2, height_ratios=(1.0, 1.2), hspace=0.45, wspace=0.35)
@@ -65,7 +67,7 @@ def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
         ax_hy.set_title("bearing hysteresis", fontsize=9)
         ax_hy.set_xlabel("sliding [cm]", fontsize=8)
         ax_hy.set_ylabel("bearing shear [kN]", fontsize=8)
-        art["hy"] = [ax_hy.plot([], [], lw=0.8)[0] for _ in env._bearings]
+        art["hy"] = [ax_hy.plot([], [], lw=0.8)[0] for _ in bearings]
         ax_vp.set_title("pier base shear", fontsize=9)
         ax_vp.set_xlabel("time [s]", fontsize=8)
         ax_vp.set_ylabel("VP [kN]", fontsize=8)
@@ -74,8 +76,8 @@ def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
             ax.tick_params(labelsize=7)
         ax_el.tick_params(labelsize=7)
         art["axes"] = (ax_hy, ax_vp)
-        env._fig = (fig, art)
-    fig, art = env._fig
+        fig_art = (fig, art)
+    fig, art = fig_art
     xs, h = art["xs"], art["h"]
     deck = np.interp(
         xs, [xs[0], xs[-1]], [Y[-1, col["deck_end_left"]], Y[-1, col["deck_end_right"]]]
@@ -99,7 +101,7 @@ def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
         f"t = {t[-1]:.2f} s   {env.ground_motion.name if env.ground_motion else ''}"
     )
     B = m.friction_location
-    for b, j in enumerate(env._bearings):
+    for b, j in enumerate(bearings):
         u = np.einsum("tj,j->t", X[:, :n], B[:, j])
         R = spec.bearings[m.bearing_of_pier.index(j)].radius
         force = X[:, 2 * n + j] - (m.friction[j].normal_load / R) * u
@@ -110,4 +112,4 @@ def _render_frame(env: FPBBridgeEnv) -> np.ndarray:
         ax.relim()
         ax.autoscale_view()
     fig.canvas.draw()
-    return np.array(fig.canvas.buffer_rgba())[..., :3].copy()
+    return np.array(fig.canvas.buffer_rgba())[..., :3].copy(), fig_art

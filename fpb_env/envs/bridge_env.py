@@ -280,7 +280,10 @@ class FPBBridgeEnv(gym.Env):
         if self.render_mode is None:
             warn("render() called with render_mode=None; pass render_mode='rgb_array'")
             return None
-        return _render_frame(self)
+        rows = self._k * self.substeps + 1 if self.ground_motion is not None else 1
+        X = self._X[:rows] if self._X.shape[0] else np.zeros((1, self._X.shape[1]))
+        frame, self._fig = _render_frame(self, X, self._bearings, self._fig)
+        return frame
 
     def close(self) -> None:
         """Release the figure."""

@@ -9,12 +9,13 @@ Initial conditions: at rest, ``f[0] = 0``, all friction elements stuck.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
 import scipy.linalg
 
-from .._compiled.kernel import run_steps
+from .._compiled.kernel import STATE_LIMIT, run_steps
 from .._compiled.layout import (
     FULL,
     MODAL,
@@ -50,25 +51,22 @@ def as_model(bridge: BridgeSpec | StructuralModel) -> StructuralModel:
     raise TypeError(f"bridge must be a BridgeSpec or StructuralModel, got {type(bridge).__name__}")
 
 
-def _number(name: str, value, *, positive: bool = True) -> float:
-    """``value`` as a finite float (positive if asked), else a ValueError naming ``name``."""
-    if isinstance(value, bool | np.bool_):
-        raise ValueError(f"{name} must be a number, not a bool, got {value!r}")
+def _number(name: str, value) -> float:
+    """``value`` as a positive finite float, else a ValueError naming ``name``."""
     try:
-        x = float(value)
+        x = float(value) if not isinstance(value, bool | np.bool_) else math.nan
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(x) or (positive and x <= 0.0):
-        raise ValueError(f"{name} must be {'positive and ' if positive else ''}finite, got {value!r}")
+        x = math.nan
+    if not (np.isfinite(x) and x > 0.0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
     return x
 
 
 def _count(name: str, value) -> int:
-    """``value`` as a positive int, else an error naming ``name``."""
+    """``value`` as a positive int, else a ValueError naming ``name``."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
-
 
 def bytes_per_step(n2: int, q: int) -> int:
     """Bytes of the history buffers of one step of one bridge (``Stepper``: the stepper's and the
@@ -208,8 +206,7 @@ class Stepper(StateAccess):
         self._fast_kernel()
 
     def _fast_kernel(self) -> None:
-        """``run_steps``'s entry point for this stepper's argument types (``layout.entry_point``;
-        ``advance`` passes only C-contiguous float64 ``ag`` and ``capacity``)."""
+        """``run_steps``'s entry point for this stepper's argument types (``layout.entry_point``)."""
         q = self.model.n_friction
         self._run = entry_point(run_steps, self._kmodel, self._z, self._f, 0.0, self._status,
                                 self._v, np.zeros(1), np.zeros((1, q)), self._khist, self._cache,
@@ -258,8 +255,7 @@ class Stepper(StateAccess):
 
     @property
     def history(self) -> History:
-        """The kernel's ``History`` record of the last ``advance``: rows of the states in the
-        stepper's own coordinates (modal or physical), forces, status, velocities, counts."""
+        """The ``History`` of the last ``advance`` (states in the stepper's own coordinates)."""
         return self._hist
 
     @property
@@ -296,12 +292,12 @@ class Stepper(StateAccess):
         Raises
         ------
         ValueError
-            If the state is not finite after the block (naming the first such step and its
-            time); the stepper must then be reset.
-            Also if ``ag`` or ``capacity`` is not an array of the documented shape.
+            If the state is out of range after the block (naming the first such step and its
+            time; reset the stepper), or ``ag`` or ``capacity`` is not of the documented shape.
         """
-        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray or ag.ndim != 1 or ag.dtype != _F8 \
-                or capacity.dtype != _F8 or capacity.shape != (ag.shape[0], self._q) \
+        # the entry point takes exactly C-contiguous float64 arrays of these shapes
+        if type(ag) is not np.ndarray or type(capacity) is not np.ndarray or ag.ndim != 1 \
+                or ag.dtype != _F8 or capacity.dtype != _F8 or capacity.shape != (ag.shape[0], self._q) \
                 or not (ag.flags.c_contiguous and capacity.flags.c_contiguous):  # fmt: skip
             ag, capacity = self._checked(ag, capacity)
         m = ag.shape[0]
@@ -317,24 +313,22 @@ class Stepper(StateAccess):
         return m
 
     def _checked(self, ag, capacity) -> tuple[np.ndarray, np.ndarray]:
-        """``ag`` and ``capacity`` of ``advance`` as C-contiguous float64 arrays, or an error
-        naming the argument."""
+        """``ag`` (1-D) and ``capacity`` of ``advance`` as C-contiguous float64, or an error."""
         try:
-            ag = np.ascontiguousarray(ag, dtype=float)
+            a = np.ascontiguousarray(ag, dtype=float)
         except (TypeError, ValueError):
-            raise ValueError(f"ag must be an array of floats, got {ag!r}") from None
-        if ag.ndim != 1:
-            raise ValueError(f"ag must be 1-D, got shape {ag.shape}")
-        return ag, capacity_schedule(capacity, ag.shape[0], self.model.n_friction)
+            a = None
+        if a is None or a.ndim != 1:
+            raise ValueError(f"ag must be a 1-D array of floats, got {ag!r}")
+        return a, capacity_schedule(capacity, a.shape[0], self.model.n_friction)
 
     def _raise_non_finite(self, m: int) -> None:
-        """The error of a block whose state left the floating-point range."""
-        bad = ~(np.isfinite(self._Zk[:m]).all(axis=1) & np.isfinite(self.F[:m]).all(axis=1))
-        k = int(np.argmax(bad)) if bad.any() else m - 1
-        step = self.step_count + k + 1
+        """The error of a block whose state left the range (``kernel.STATE_LIMIT``)."""
+        ok = (np.abs(self._Zk[:m]) < STATE_LIMIT).all(axis=1) & (np.abs(self.F[:m]) < STATE_LIMIT).all(axis=1)
+        step = self.step_count + (int(np.argmin(ok)) if not ok.all() else m - 1) + 1
         raise ValueError(
-            f"the state is not finite at step {step} (t = {step * self.dt:.6g} s): the ground "
-            "acceleration or the capacity multipliers are out of range; reset the stepper"
+            f"the state is not finite at step {step} (t = {step * self.dt:.6g} s; NaN, inf or beyond "
+            f"{STATE_LIMIT:g}): the ground acceleration or the capacities are out of range; reset"
         )
 
 
