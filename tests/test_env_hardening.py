@@ -168,3 +168,24 @@ def test_a_state_that_is_not_finite_stops_the_run(level):
         bs = BatchStepper(spec, 0.01, 2)
         with pytest.raises(ValueError, match=r"not finite at step \d+"):
             bs.advance(np.full((2, 100), level), np.ones((2, 100, bs.model.n_friction)))
+
+
+def test_steppers_take_other_dtypes_and_layouts_through_the_checked_path(kobe):
+    # the entry points take exactly C-contiguous float64: anything else is converted first
+    spec = paper_bridge("isolated")
+    n = 200
+    ag = np.ascontiguousarray(kobe.sample(np.arange(1, n + 1) * 0.01))
+    runs = []
+    for a, c in ((ag, np.ones((n, 2))), (ag.astype(np.float32), np.ones((n, 2), np.float32)),
+                 (np.repeat(ag, 2)[::2], np.ones((n, 4))[:, ::2]), (list(ag), 1.0)):  # fmt: skip
+        st = Stepper(spec, 0.01, max_block=n)
+        st.advance(a, c)
+        runs.append(st.Z[:n].copy())
+    np.testing.assert_allclose(runs[1], runs[0], rtol=1e-5, atol=1e-9)
+    np.testing.assert_array_equal(runs[2], runs[0])
+    np.testing.assert_array_equal(runs[3], runs[0])
+    with pytest.raises(ValueError, match="ag must be a 1-D"):
+        Stepper(spec, 0.01).advance(np.zeros((2, 2)), np.ones((2, 2)))
+    bs = BatchStepper(spec, 0.01, 2)
+    bs.advance(np.tile(ag[:8], (2, 1)).astype(np.float32), np.ones((2, 8, 2), np.float32))
+    assert np.isfinite(bs.z).all()

@@ -10,9 +10,10 @@ the infos, shared with :class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv`, the 
 version); its documentation page is ``_doc.ENV_DOC``, rendering is in ``_render``.
 
 Design: the env keeps its own ``Stepper`` with its episode buffers (``episode_result()``,
-``render()``) rather than being row 0 of the vector env's arrays; stepping one bridge through the
-vector kernel costs more per step than ``Stepper.advance`` between two small kernels (measured:
-see ``tests/test_env_core.py`` and the commit log).
+``render()``) rather than being row 0 of the vector env's arrays, and calls its two kernels
+through their entry points (``layout.entry_point``). Measured on the shared 2-core machine (load
+about 2): a step of this env 13 us, of the vector env at N = 1 36 us (its compiled ``advance``
+alone 13 us, before any info, observation copy or history row).
 
 Units: SI internally; ``info`` reports kN and cm with a suffix. Signs as in
 :mod:`fpb_env.model.assembly`: +x along the deck, displacements relative to the ground, friction force
