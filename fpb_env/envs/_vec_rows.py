@@ -15,7 +15,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from .._compiled.layout import INFO_KEYS, clear_cache, plain, vec_cache, vec_results, vec_state, vec_work
+from .._compiled.layout import INFO_KEYS, clear_cache, entry_point, plain, vec_cache, vec_results, vec_state, vec_work
 from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step
 from .._threads import _ctl as _blas_controller
 from ..sim.limits import check_buffers
@@ -65,6 +65,7 @@ class VecRows:
         self._all = np.ones(N, dtype=np.bool_)
         self.ground_motions: list[Any] = [None] * N
         self._pack()
+        self._fast_kernel()
 
     def _pack(self) -> None:
         """The records as the plain tuples ``vec_step`` takes (again when one is rebuilt)."""
@@ -72,6 +73,21 @@ class VecRows:
         self._kargs = tuple(plain(r) for r in (core.action_map, core.stepper.step_model,
                                                core.program, self._st, self._res, self._work,
                                                self._ep))  # fmt: skip
+
+    def _fast_kernel(self) -> None:
+        """``vec_step``'s entry point for these argument types (``layout.entry_point``): the
+        records' arrays keep their types when rebuilt, the actions are checked."""
+        self._vec_step = entry_point(vec_step, True, self._all, np.zeros((self.num_envs, self._n_act)),
+                                     *self._kargs)  # fmt: skip
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state.pop("_vec_step", None)  # a compiled entry point is not pickled
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._fast_kernel()
 
     @property
     def single_env(self):
@@ -198,9 +214,11 @@ class VecRows:
         elif not (isinstance(active, np.ndarray) and active.dtype == np.bool_
                   and active.shape == (self.num_envs,)):  # fmt: skip
             raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got {active!r}")
+        elif not active.flags.c_contiguous:
+            active = np.ascontiguousarray(active)
         if self._ep.noise_std > 0.0:
             self._streams.refill(active)
-        ended = vec_step(self.parallel, active, a, *self._kargs)
+        ended = self._vec_step(bool(self.parallel), active, a, *self._kargs)
         if ended < 0:
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
             raise ValueError(f"actions must be finite; sub-env(s) {bad.tolist()} got {a[bad].tolist()}")
