@@ -50,7 +50,6 @@ LONG = settings.get_profile("long")
 BUDGET = 256 * 2**20  # [bytes] FPB_ENV_MAX_BYTES in these tests
 ALARM_S = 60  # [s] one draw longer than this is a hang
 COUNTS: Counter = Counter()
-XFAIL_CORE = pytest.mark.xfail(strict=False, reason="fixed on branch core/split (env/simulate guards)")
 SIMULATE_GUARDED = "check_buffers" in inspect.getsource(_simulator)
 
 
@@ -229,7 +228,6 @@ def test_spec_good_overrides_simulate_finite(data):
     _spec_many_good(data)
 
 
-@XFAIL_CORE
 @given(st.data())
 @CI
 def test_spec_extreme_override_simulates_finite_or_refuses(data):
@@ -324,7 +322,6 @@ def _simulate(data):
     outcome("simulate", call, names)
 
 
-@XFAIL_CORE
 @given(st.data())
 @CI
 def test_simulate_arguments(data):
@@ -395,7 +392,8 @@ def _checked_rollout(env_id, kw, actions):
         out = [obs]
         shape = env.action_space.shape
         for a in actions:
-            wrong = np.shape(a) != shape
+            # a scalar for a one-channel env is that channel (nothing broadcast); else the exact shape
+            wrong = np.shape(a) != shape and not (shape == (1,) and np.shape(a) == ())
             obs, r, term, trunc, info = env.step(a)
             if wrong:
                 raise AssertionError(f"an action of shape {np.shape(a)} was accepted for {shape}: {a!r}")
@@ -413,14 +411,12 @@ def _actions(data):
     outcome("env-actions", lambda: _checked_rollout(env_id, {}, actions), ("action",))
 
 
-@XFAIL_CORE
 @given(st.data())
 @CI
 def test_env_arguments(data):
     _env(data)
 
 
-@XFAIL_CORE
 @given(st.data())
 @CI
 def test_env_actions(data):
@@ -463,7 +459,6 @@ def _cli(data, tmp_path):
     outcome("cli", call, (flag.lstrip("-").replace("-", "_"), flag))
 
 
-@XFAIL_CORE
 @given(data=st.data())
 @CI
 def test_cli(data, tmp_path, monkeypatch):
@@ -482,7 +477,6 @@ def test_spec_long(data):
 
 
 @pytest.mark.expensive
-@XFAIL_CORE
 @given(st.data())
 @LONG
 def test_spec_simulate_long(data):
@@ -500,7 +494,6 @@ def test_records_long(data):
 
 
 @pytest.mark.expensive
-@XFAIL_CORE
 @given(st.data())
 @LONG
 def test_simulate_long(data):
@@ -508,7 +501,6 @@ def test_simulate_long(data):
 
 
 @pytest.mark.expensive
-@XFAIL_CORE
 @given(st.data())
 @settings(LONG, max_examples=100)
 def test_env_arguments_long(data):
@@ -516,7 +508,6 @@ def test_env_arguments_long(data):
 
 
 @pytest.mark.expensive
-@XFAIL_CORE
 @given(st.data())
 @settings(LONG, max_examples=100)
 def test_env_actions_long(data):
@@ -524,7 +515,6 @@ def test_env_actions_long(data):
 
 
 @pytest.mark.expensive
-@XFAIL_CORE
 @given(data=st.data())
 @LONG
 def test_cli_long(data, tmp_path, monkeypatch):

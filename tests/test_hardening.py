@@ -23,11 +23,16 @@ def short():
 
 
 # --- energy residual -----------------------------------------------------------------------
-def test_overflowing_record_reports_a_non_finite_residual(short):
+def test_overflowing_record_stops_the_run_or_reports_a_non_finite_residual(short):
+    # the stepping core now stops a state out of range (sim.simulator); the residual is the last line
     huge = GroundMotion(short.acceleration / short.pga * 9.81e300, short.dt, "huge")
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = fpb_env.simulate(paper_bridge("isolated"), huge)
+        try:
+            r = fpb_env.simulate(paper_bridge("isolated"), huge)
+        except ValueError as exc:
+            assert "step" in str(exc) and "t = " in str(exc), exc
+            return
         res = r.energy_residual
     assert not math.isfinite(res), f"an overflowed energy balance reported {res!r}"
 

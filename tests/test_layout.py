@@ -21,8 +21,6 @@ CODE_DIRS = ("fpb_env", "agents", "scripts")
 MAX_LINES = 450
 TOO_LONG_ALLOWED = {
     "fpb_env/motion/records.py": "cohesive: the record formats and their loaders in one place",
-    "fpb_env/envs/bridge_env.py": "being split on branch core",
-    "fpb_env/envs/vector_env.py": "being split on branch core",
 }
 # old public module path -> the module it now is (the shims replace themselves in sys.modules)
 MOVED = {
@@ -49,7 +47,7 @@ def test_cache_true_only_in_compiled():
     # the cache guard hashes fpb_env/_compiled/ only: a cached kernel elsewhere could go stale
     pattern = re.compile(r"cache\s*=\s*True")
     offenders = [_rel(p) for p in _modules(*CODE_DIRS, "tests")
-                 if "_compiled" not in p.parts and p.name != "test_layout.py"
+                 if "_compiled" not in p.parts and p.name not in ("test_layout.py", "test_cache_race.py")
                  and pattern.search(p.read_text())]  # fmt: skip
     assert not offenders, offenders
 

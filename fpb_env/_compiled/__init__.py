@@ -1,4 +1,5 @@
-"""Every numba-compiled (``cache=True``) module of the package, and nothing else.
+"""Every numba-compiled (``cache=True``) module of the package, with the record layout they share
+(``layout``) and the cache machinery (``_cache``, ``_guard``).
 
 The cores inline each other across files and numba freezes their constants, but numba keys a
 cached function by its own file only. ``_cache.install`` (run first, on the import of this

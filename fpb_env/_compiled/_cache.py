@@ -139,7 +139,7 @@ class CompiledCache:
     # --- where ----------------------------------------------------------------------------
     @property
     def folder(self) -> Path | None:
-        """This digest's cache folder, or None when nothing is writable (chosen on first use)."""
+        """The cache folder of this digest, or None when nothing is writable (chosen on first use)."""
         if not self._chosen:
             self._chosen = True
             self._folder = self._choose()

@@ -49,7 +49,7 @@ from ._doc import ENV_DOC
 from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
-class FPBBridgeEnv(gym.Env):
+class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
     __doc__ = ENV_DOC
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}

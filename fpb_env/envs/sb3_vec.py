@@ -71,6 +71,7 @@ class FPBBridgeSB3VecEnv(VecEnv):
         return venv.observations.copy()
 
     def step_async(self, actions: np.ndarray) -> None:
+        """Store the actions for ``step_wait`` (SB3 ``VecEnv`` API)."""
         self._actions = actions
 
     def step_wait(self):
@@ -116,6 +117,7 @@ class FPBBridgeSB3VecEnv(VecEnv):
             self.reset_infos[i] = reset_info
 
     def close(self) -> None:
+        """Close the vector env (SB3 ``VecEnv`` API)."""
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
@@ -168,9 +170,11 @@ class FPBBridgeSB3VecEnv(VecEnv):
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
                        indices: VecEnvIndices = None) -> list[bool]:  # fmt: skip
+        """False for every sub-env: the sub-envs are rows of one vector env (SB3 ``VecEnv`` API)."""
         return [False] * len(list(self._get_indices(indices)))
 
     def get_images(self) -> Sequence[np.ndarray | None]:
+        """None per sub-env: the vector env does not render (SB3 ``VecEnv`` API)."""
         return [None] * self.num_envs
 
 

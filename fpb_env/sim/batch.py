@@ -14,7 +14,8 @@ import numpy as np
 from .._compiled.kernel import CHUNK_STRIDE, run_batch
 from .._compiled.layout import clear_cache, entry_point, history, plain, solver_cache, solver_work
 from .limits import check_buffers
-from .simulator import StateAccess, Stepper, bytes_per_step
+from .simulator import Stepper, bytes_per_step
+from .state_access import StateAccess
 
 _F8 = np.dtype(np.float64)
 

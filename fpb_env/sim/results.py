@@ -173,7 +173,7 @@ class SimulationResult:
 
     @property
     def energy_residual(self) -> float:
-        """max |input - (kinetic + strain + damping + friction)| / max input energy [-]."""
+        """The residual max |input - (kinetic + strain + damping + friction)| / max input energy [-]."""
         return self.energy.residual
 
     def peaks(self, within_steps: bool | int = False) -> dict[str, float]:

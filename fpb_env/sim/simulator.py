@@ -35,7 +35,9 @@ from ..model.assembly import StructuralModel, assemble
 from ..model.bridge import BridgeSpec
 from ..model.modal import modal_analysis
 from ..motion.ground_motion import GroundMotion
+from .checks import check_energy_balance
 from .limits import check_buffers
+from .state_access import StateAccess
 from .state_space import ContinuousSystem, continuous_system, discretize
 
 METHODS = {"exact": EXACT, "paper": PAPER}
@@ -68,6 +70,7 @@ def _count(name: str, value) -> int:
         raise ValueError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
 
+
 def bytes_per_step(n2: int, q: int) -> int:
     """Bytes of the history buffers of one step of one bridge (``Stepper``: the stepper's and the
     physical states, forces, status, sliding velocities, solver counts) [bytes]."""
@@ -89,41 +92,6 @@ def check_time_step(model: StructuralModel, dt: float) -> None:
             "will be distorted (the paper's Figures 7-8)",
             stacklevel=3,
         )
-
-
-class StateAccess:
-    """The current state of a stepper as copies: ``z`` physical ``[q; q_dot]`` [m, m/s] (from
-    the stepper's own, possibly modal, ``_z`` by ``_to_phys``), friction forces ``f`` [N],
-    ``status`` (0 stuck, +-1 sliding) and sliding velocities ``v`` [m/s]; one row per bridge for
-    ``BatchStepper``."""
-
-    _to_phys: np.ndarray | None
-
-    @property
-    def z(self) -> np.ndarray:
-        """Current physical state ``[q; q_dot]`` [m, m/s] (a copy)."""
-        T = self._to_phys
-        if T is None:
-            return self._z.copy()
-        zm = np.atleast_2d(self._z)
-        out = np.empty((zm.shape[0], T.shape[0]))
-        _mul(np.ascontiguousarray(zm), np.ascontiguousarray(T.T), out)
-        return out.reshape(self._z.shape)
-
-    @property
-    def f(self) -> np.ndarray:
-        """Current friction forces [N] (a copy)."""
-        return self._f.copy()
-
-    @property
-    def status(self) -> np.ndarray:
-        """Current status, 0 stuck or +-1 sliding (a copy)."""
-        return self._status.copy()
-
-    @property
-    def v(self) -> np.ndarray:
-        """Current sliding velocities [m/s] (a copy)."""
-        return self._v.copy()
 
 
 class Stepper(StateAccess):
@@ -154,13 +122,14 @@ class Stepper(StateAccess):
     @single_blas
     def __init__(self, bridge, dt: float, method: str = "exact", max_block: int = 1,
                  linear: str = "auto") -> None:  # fmt: skip
-        if method not in METHODS:
+        if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
-        if linear not in ("auto", "modal", "full"):
+        if not isinstance(linear, str) or linear not in ("auto", "modal", "full"):
             raise ValueError(f"linear must be 'auto', 'modal' or 'full', got {linear!r}")
         dt = _number("dt", dt)
         max_block = _count("max_block", max_block)
         self.model = m = as_model(bridge)
+        check_energy_balance(m)  # warns once per model whose energy balance fails (sim.checks)
         self._q = m.n_friction
         self.dt = dt
         self.method = method
@@ -273,9 +242,14 @@ class Stepper(StateAccess):
         n2, q = 2 * self.model.n_dof, self.model.n_friction
         self._z = np.zeros(n2)
         if z0 is not None:
-            z0 = np.asarray(z0, dtype=float)
-            if z0.shape != (n2,) or not np.all(np.isfinite(z0)):
-                raise ValueError(f"z0 must be a finite array of shape ({n2},), got {z0!r}")
+            try:
+                z = np.asarray(z0, dtype=float)
+            except (TypeError, ValueError):
+                z = None
+            if z is None or z.shape != (n2,) or not np.all(np.isfinite(z)):
+                raise ValueError(f"the initial state (z0, simulate's initial_state) must be a finite array of "
+                                 f"shape ({n2},), got {z0!r}")
+            z0 = z
             self._z[:] = z0 if self._to_modal is None else self._to_modal @ z0
         self._f = np.zeros(q)
         self._status = np.zeros(q, dtype=np.int8)
