@@ -44,16 +44,15 @@ class GroundMotion:
     metadata: dict[str, Any] | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
-        kind = getattr(np.asarray(self.acceleration), "dtype", np.dtype(float)).kind
-        if kind in "bcMmSUV":  # bools, complex numbers, dates, strings: not accelerations
-            raise TypeError(f"acceleration must be real numbers [m/s^2], got an array of dtype "
-                            f"{np.asarray(self.acceleration).dtype}")  # fmt: skip
         try:
-            acc = np.array(self.acceleration, dtype=float)
+            raw = np.asarray(self.acceleration)
+            acc = None if raw.dtype.kind in "bcMmSUV" else np.array(raw, dtype=float)
         except (TypeError, ValueError) as exc:
             raise TypeError(
                 f"acceleration must be numeric, got {type(self.acceleration)!r}"
             ) from exc
+        if acc is None:  # bools, complex numbers, dates, strings: not accelerations
+            raise TypeError(f"acceleration must be real numbers [m/s^2], got an array of dtype {raw.dtype}")
         if acc.ndim != 1:
             raise ValueError(f"acceleration must be 1-D, got shape {acc.shape}")
         if acc.size < 2:

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from ..sim.limits import check_buffers  # a leaf module (stdlib only): no cycle
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
 
@@ -76,13 +77,13 @@ def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = Fal
 SAMPLE_BYTES = 16 * 8  # [bytes] the generators' work arrays per sample (noise, filter, envelope basis)
 
 
-def _n_samples(duration: float, dt: float, extra: float = 0.0) -> int:
+def _n_samples(duration: float, dt: float, extra: float = 0.0, check: bool = True) -> int:
     """Samples of a record of ``duration`` at ``dt`` (refused past the memory budget, with
-    ``extra`` warm-up samples counted)."""
-    from ..sim.limits import check_buffers
-
+    ``extra`` warm-up samples counted, unless ``check`` is False: a caller that checks later,
+    before it allocates)."""
     steps = duration / dt + 1e-9
-    check_buffers(steps + 1.0 + extra, SAMPLE_BYTES, dt=dt, duration=duration, what="the synthetic record")
+    if check:
+        check_buffers(steps + 1.0 + extra, SAMPLE_BYTES, dt=dt, duration=duration, what="the synthetic record")
     n = int(math.floor(steps)) + 1
     if n < 2:
         raise ValueError(f"duration={duration!r} s must be at least dt={dt!r} s")
@@ -183,6 +184,8 @@ def _ground_filter(wg: float, zg: float, wf: float, zf: float, dt: float) -> tup
     den = np.polymul([1.0, 2.0 * zg * wg, wg * wg], [1.0, 2.0 * zf * wf, wf * wf])
     bd, ad, _ = signal.cont2discrete((num, den), dt, method="zoh")
     bd, ad = np.ravel(bd), np.asarray(ad)
+    if not (np.isfinite(bd).all() and np.isfinite(ad).all()):  # checked once per (cached) design
+        raise ValueError("non-finite filter coefficients")
     bd.flags.writeable = ad.flags.writeable = False
     return bd, ad
 
@@ -244,7 +247,7 @@ def kanai_tajimi(
     target = _pga(pga_g)
     dt_ = _num("dt", dt)
     dur = _num("duration", duration)
-    n = _n_samples(dur, dt_)
+    n = _n_samples(dur, dt_, check=False)  # checked with the warm-up below, before any allocation
     if not isinstance(baseline_correction, bool | np.bool_):
         raise TypeError(f"baseline_correction must be a bool, got {baseline_correction!r}")
     if name is not None and not isinstance(name, str):
@@ -279,10 +282,8 @@ def kanai_tajimi(
     try:
         bd, ad = _ground_filter(wg, zg, wf, zf, dt_)
     except (np.linalg.LinAlgError, ValueError, OverflowError):
-        bd = ad = np.array([np.nan])
-    if not (np.all(np.isfinite(bd)) and np.all(np.isfinite(ad))):
         raise ValueError(f"the Clough-Penzien filter of omega_g = {wg!r}, zeta_g = {zg!r}, omega_f = {wf!r}, "
-                         f"zeta_f = {zf!r} at dt = {dt_!r} s cannot be discretised (non-finite coefficients)")
+                         f"zeta_f = {zf!r} at dt = {dt_!r} s cannot be discretised (non-finite coefficients)") from None
     # warm-up so the filter output is stationary when the record starts
     warm = 5.0 / min(zg * wg, zf * wf) / dt_
     if not warm < 1e12:  # a vanishing filter damping: the filter never settles
