@@ -60,15 +60,6 @@ class BatchStepper(StateAccess):
                                 self._status, self._v, np.zeros((N, 1)), np.zeros((N, 1, q)),
                                 self.iterations, self._kcache, 1, self._khist, self._kwork)  # fmt: skip
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state.pop("_run", None)  # a compiled entry point is not pickled
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._fast_kernel()
-
     @property
     def step_count(self) -> np.ndarray:
         """Steps each bridge has taken since its reset."""

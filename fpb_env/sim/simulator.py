@@ -181,15 +181,6 @@ class Stepper(StateAccess):
                                 self._v, np.zeros(1), np.zeros((1, q)), self._khist, self._cache,
                                 self._work)  # fmt: skip
 
-    def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
-        state.pop("_run", None)  # a compiled entry point is not pickled
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._fast_kernel()
-
     def _alloc(self, size: int) -> None:
         n2, q = 2 * self.model.n_dof, self.model.n_friction
         check_buffers(size, bytes_per_step(n2, q), dt=self.dt, duration=size * self.dt,

@@ -44,3 +44,14 @@ class StateAccess:
     def v(self) -> np.ndarray:
         """Current sliding velocities [m/s] (a copy)."""
         return self._v.copy()
+
+    # Both steppers hold a compiled entry point (``_run``, from ``layout.entry_point``), which
+    # does not pickle; ``_fast_kernel`` makes it again.
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_run", None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fast_kernel()
