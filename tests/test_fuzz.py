@@ -10,16 +10,15 @@ a warm cache; ``-m expensive`` runs the ``*_long`` variants with many more examp
 counts (draws, refusals by class, finite results) are gathered in :data:`COUNTS` and printed by
 the last test (visible with ``-s``) and written to ``$FPB_FUZZ_COUNTS`` (JSON) if set.
 
-Draws whose buffers would exceed the memory budget are only run where the front end already
-calls ``sim.limits.check_buffers`` (the size guards land on the core branch); elsewhere they are
-counted as ``skipped_unguarded`` rather than risking the machine's memory.
+Draws whose buffers would exceed the memory budget run too: every front end calls
+``sim.limits.check_buffers`` before it allocates (the budget is 256 MiB here, and an address-space
+ceiling turns a missed guard into a ``MemoryError`` failure instead of the OOM killer).
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
-import inspect
 import io
 import json
 import math
@@ -31,13 +30,12 @@ from collections import Counter
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import fpb_env
 from fpb_env import GroundMotion, paper_bridge
 from fpb_env.motion.synthetic import default_motion
-from fpb_env.sim import simulator as _simulator
 
 settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True, database=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
@@ -50,7 +48,6 @@ LONG = settings.get_profile("long")
 BUDGET = 256 * 2**20  # [bytes] FPB_ENV_MAX_BYTES in these tests
 ALARM_S = 60  # [s] one draw longer than this is a hang
 COUNTS: Counter = Counter()
-SIMULATE_GUARDED = "check_buffers" in inspect.getsource(_simulator)
 
 
 def _emit_counts() -> dict:
@@ -301,16 +298,6 @@ def _simulate(data):
         record = GroundMotion(acc, data.draw(st.floats(1e-3, 0.05), label="record_dt"), "fuzz")
     else:
         kw[key] = value
-    if not SIMULATE_GUARDED and key in ("dt", "duration"):
-        try:
-            dt = float(kw.get("dt", 0.01))
-            dur = float(kw.get("duration", record.duration))
-            steps = dur / dt
-        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
-            steps = 0.0
-        if not steps < 1e6:
-            COUNTS["skipped_unguarded"] += 1
-            assume(False)
     names = (key,) if key != "record" else ()
 
     def call():
@@ -356,21 +343,6 @@ def _env(data):
     env_id = data.draw(st.sampled_from(ENV_IDS), label="id")
     key = data.draw(st.sampled_from(ENV_ARGS), label="argument")
     value = data.draw(st.one_of(VALUE, st.tuples(NUMBER, NUMBER)), label="value")
-    if key in ("control_dt", "dt", "synthetic_duration", "tail_duration"):
-        try:
-            steps = 1.2 / float(value)
-            if key == "control_dt":  # substeps of 5 ms each
-                steps = max(steps, float(value) / 0.005)
-        except (TypeError, ValueError, ZeroDivisionError, OverflowError):
-            steps = 0.0
-        if key in ("synthetic_duration", "tail_duration"):
-            try:
-                steps = float(value) / 0.005
-            except (TypeError, ValueError, OverflowError):
-                steps = 0.0
-        if not steps < 1e6 and "check_buffers" not in inspect.getsource(fpb_env.envs.bridge_env):
-            COUNTS["skipped_unguarded"] += 1
-            assume(False)
     outcome(f"env:{key}", lambda: _env_rollout(env_id, {key: value}, [np.zeros(1, np.float32)] * 0), (key,))
 
 
@@ -432,14 +404,6 @@ def _cli(data, tmp_path):
     raw = data.draw(st.one_of(NUMBER.map(str), st.text(max_size=6), st.sampled_from(
         [str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null", "-1", "nan", "1e-9", "100", "30"])), label="value")
     argv += [flag, raw]
-    if flag == "--dt" and not SIMULATE_GUARDED:
-        try:
-            steps = 20.0 / float(raw)
-        except (ValueError, ZeroDivisionError, OverflowError):
-            steps = 0.0
-        if not steps < 1e6:
-            COUNTS["skipped_unguarded"] += 1
-            assume(False)
     if flag == "--json":  # only inside tmp_path (or the sampled special paths): never the working tree
         special = {str(tmp_path), str(tmp_path / "none.AT2"), "/dev/null"}
         argv[-1] = raw if raw in special else str(tmp_path / (raw.replace("/", "_").replace("\0", "_") or "empty"))

@@ -27,7 +27,7 @@ from .._compiled.layout import INFO_KEYS, N_SCALES, OBS_ACT, OBS_AG, OBS_LIN, OB
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..sim.limits import check_buffers
-from ..sim.simulator import METHODS, Stepper, check_time_step
+from ..sim.simulator import METHODS, Stepper, bytes_per_step, check_time_step
 from ._config import (
     CONTROLS,
     OBSERVATIONS,
@@ -202,6 +202,9 @@ class EnvCore:
     def __init__(self, config: EnvConfig) -> None:
         self.config = c = config
         m = c.model
+        # the stepper holds one control step of substeps: refused by name before it allocates
+        check_buffers(c.substeps, bytes_per_step(2 * m.n_dof, m.n_friction), dt=c.dt, duration=c.control_dt,
+                      what=f"control_dt = {c.control_dt!r} s (one control step of {c.substeps} substeps)")  # fmt: skip
         self.stepper = Stepper(m, c.dt, c.method, max_block=c.substeps)
         for msg in _collect_warnings(check_time_step, m, c.dt):
             warn(msg)

@@ -286,9 +286,10 @@ def kanai_tajimi(
                          f"zeta_f = {zf!r} at dt = {dt_!r} s cannot be discretised (non-finite coefficients)") from None
     # warm-up so the filter output is stationary when the record starts
     warm = 5.0 / min(zg * wg, zf * wf) / dt_
-    if not warm < 1e12:  # a vanishing filter damping: the filter never settles
-        raise ValueError(f"zeta_g * omega_g = {zg * wg!r} and zeta_f * omega_f = {zf * wf!r} [1/s] are too "
-                         "small: the filters' warm-up would be endless")  # fmt: skip
+    if not warm < 1e12:  # a vanishing filter damping, or a vanishing dt: the warm-up never ends
+        raise ValueError(f"the filters' warm-up of 5 / min(zeta_g * omega_g, zeta_f * omega_f) = "
+                         f"{5.0 / min(zg * wg, zf * wf)!r} s is {warm:.3g} steps of dt = {dt_!r} s: zeta_g * omega_g "
+                         f"= {zg * wg!r} and zeta_f * omega_f = {zf * wf!r} [1/s] are too small, or dt is")  # fmt: skip
     try:
         _n_samples(dur, dt_, extra=warm)
     except ValueError as exc:  # name the parameters that make the warm-up long
