@@ -27,9 +27,12 @@ from .layout import (
     INFO_TERMS,
     INFO_TIME,
     N_TERMS,
+    OBS_ACT,
     OBS_AG,
+    OBS_CAP,
     OBS_FORCE,
     OBS_LIN,
+    OBS_PEAK,
     OBS_RATIO,
     OBS_STUCK,
     OBS_VEL,
@@ -46,6 +49,7 @@ from .layout import (
     PEAK_DP,
     PEAK_FD_OFFSET,
     PEAK_MP,
+    PEAK_REF_OFFSET,
     PEAK_SLIDING,
     PEAK_VP,
     TERM_ACTION,
@@ -179,6 +183,8 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
     fdev = 0.0
     fab = 0.0
     slide = 0.0
+    m_vp0, m_db0 = _max2(peak, n_piers)
+    m_f0 = peak[i_fd]
     for k in range(sub):
         _rows4(pg.Om4, zk[k], 0, n, orow, y)
         for i in range(n_piers):  # y holds VP, MP, DP, DB of each pier, then the AR rows
@@ -236,26 +242,60 @@ def _measure(prog, zk, Zs, Fs, Vs, Ss, cap, ag, off, a_prev, y, obs, out, peak):
             val = Fs[last, j]
         elif kind == OBS_AG:
             val = ag[off + sub]
-        else:  # OBS_ACT
+        elif kind == OBS_ACT:
             val = a_prev[j]
+        elif kind == OBS_PEAK:
+            val = peak[i_ar + j - PEAK_AR_BLOCK]
+            if j < PEAK_AR_BLOCK:
+                val = 0.0
+                for p in range(n_piers):
+                    val = max(val, peak[j * n_piers + p])
+        else:  # OBS_CAP
+            val = cap[last, j]
         obs[i] = val * oscale[i]
     out[OUT_SHEAR] = shear / 1000.0
     out[OUT_DISP] = disp * 100.0
     out[OUT_FORCE] = fdev / 1000.0
     out[OUT_ABUTMENT] = fab / 1000.0
     out[OUT_SLIDING] = slide
-    _reward_terms(pg, shear, disp, fdev, out)
+    m_vp, m_db = _max2(peak, n_piers)
+    _reward_terms(pg, shear, disp, fdev, m_vp - m_vp0, m_db - m_db0, peak[i_fd] - m_f0,
+                  peak, i_ar + PEAK_REF_OFFSET, out)  # fmt: skip
 
 
 @njit(inline="always")
-def _reward_terms(prog, shear, disp, fdev, out):  # pragma: no cover
-    """The signed reward terms ``out[OUT_TERMS + TERM_*]`` and their sum ``out[OUT_REWARD]``,
-    from the step maxima (SI) and the action change: the one place the reward is computed."""
-    w, s = prog.weights, prog.scales
-    out[OUT_TERMS + TERM_SHEAR] = -w[TERM_SHEAR] * shear / s[TERM_SHEAR]
-    out[OUT_TERMS + TERM_DISP] = -w[TERM_DISP] * disp / s[TERM_DISP]
-    out[OUT_TERMS + TERM_FORCE] = -w[TERM_FORCE] * fdev / s[TERM_FORCE]
-    out[OUT_TERMS + TERM_ACTION] = -w[TERM_ACTION] * out[OUT_ACTION_CHANGE]
+def _max2(peak, n_piers):  # pragma: no cover
+    """The running maxima over piers of |VP| and |DB| (blocks ``PEAK_VP``, ``PEAK_DB``)."""
+    m_vp = 0.0
+    m_db = 0.0
+    for i in range(n_piers):
+        m_vp = max(m_vp, peak[PEAK_VP * n_piers + i])
+        m_db = max(m_db, peak[PEAK_DB * n_piers + i])
+    return m_vp, m_db
+
+
+@njit(inline="always")
+def _reward_terms(prog, shear, disp, fdev, d_vp, d_db, d_f, peak, i_ref, out):  # pragma: no cover
+    """The signed reward terms ``out[OUT_TERMS + TERM_*]`` and their sum ``out[OUT_REWARD]``:
+    the one place the reward is computed.
+
+    Dense: from the step maxima (SI) and the action change. Benchmark (``prog.benchmark``):
+    ``-d x inv / 3`` of the increments ``d_vp``, ``d_db``, ``d_f`` of the running peaks
+    (max over piers of |VP|, of |DB|, and |F_device|) times the episode's inverse references
+    ``1 / VP_iso, 1 / DB_iso, 1 / F_hinged`` at ``peak[i_ref + TERM_*]`` (0: no term); no action
+    term. The episode's return then telescopes to minus the mean criterion.
+    """
+    if prog.benchmark:
+        out[OUT_TERMS + TERM_SHEAR] = -(d_vp * peak[i_ref + TERM_SHEAR]) / 3.0
+        out[OUT_TERMS + TERM_DISP] = -(d_db * peak[i_ref + TERM_DISP]) / 3.0
+        out[OUT_TERMS + TERM_FORCE] = -(d_f * peak[i_ref + TERM_FORCE]) / 3.0
+        out[OUT_TERMS + TERM_ACTION] = 0.0
+    else:
+        w, s = prog.weights, prog.scales
+        out[OUT_TERMS + TERM_SHEAR] = -w[TERM_SHEAR] * shear / s[TERM_SHEAR]
+        out[OUT_TERMS + TERM_DISP] = -w[TERM_DISP] * disp / s[TERM_DISP]
+        out[OUT_TERMS + TERM_FORCE] = -w[TERM_FORCE] * fdev / s[TERM_FORCE]
+        out[OUT_TERMS + TERM_ACTION] = -w[TERM_ACTION] * out[OUT_ACTION_CHANGE]
     total = out[OUT_TERMS]
     for t in range(1, N_TERMS):  # in term order, as the sum was always formed
         total = total + out[OUT_TERMS + t]
@@ -268,11 +308,13 @@ def _finish(out, kb, n_ctrl, params, info):  # pragma: no cover
     the ``EpisodeParams`` ``params``; ``info`` (``N_INFO``, a column of the vector env's matrix)
     gets the rows ``INFO_*``. Returns (reward, terminated, truncated)."""
     ep = EpisodeParams(*params)  # the record, from itself or from its plain tuple
-    te = out[OUT_SLIDING] > ep.displacement_capacity
+    te_cap = out[OUT_SLIDING] > ep.displacement_capacity
+    # the benchmark reward: the end of the window ends the criterion (terminated, no bootstrap)
+    te = te_cap or (ep.window_terminates and kb >= n_ctrl)
     tr = kb >= n_ctrl and not te
     if kb >= ep.max_steps:  # the registration's TimeLimit safety cap (vector env)
         tr = True
-    r_term = -ep.termination_penalty if te else 0.0
+    r_term = -ep.termination_penalty if te_cap else 0.0
     info[INFO_TIME] = kb * ep.control_dt
     for t in range(N_TERMS):
         info[INFO_TERMS + t] = out[OUT_TERMS + t]
@@ -324,7 +366,7 @@ def _csr(M: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def measure_program(to_phys, outputs, prow, lin, law, ip, weights, scales, okind, oidx, oscale,
-                    n_dof: int, q: int) -> MeasureProgram:  # fmt: skip
+                    n_dof: int, q: int, benchmark: bool = False) -> MeasureProgram:  # fmt: skip
     """The ``MeasureProgram`` of ``_measure``: ``convert`` (the stepper is modal: ``to_phys`` is
     its map ``T = kron(I2, Phi)``, else None), ``Om4`` (the rows ``outputs[prow]`` in the
     stepper's coordinates, in blocks of four rows: ``Om4[b, j, r]`` is row ``4 b + r``, column
@@ -332,7 +374,8 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, weights, scales, okind
     physical entries ``lin`` reads (``dsel``, ``vsel``) with their blocks ``Td``, ``Tv`` of ``T``,
     ``lin`` in CSR form with its ground-acceleration column ``lag``, then ``law``, ``ip = (n_piers,
     n_abutment_rows, device or -1)``, the reward ``weights`` (``TERM_*``) and ``scales``, and
-    the entries ``okind`` (``OBS_*``), ``oidx``, ``oscale``. ``_measure``'s ``y`` needs
+    the entries ``okind`` (``OBS_*``), ``oidx``, ``oscale``, and ``benchmark`` (the reward of
+    ``_reward_terms``). ``_measure``'s ``y`` needs
     ``prow.size + lin.shape[0]`` entries."""
     n, n2 = n_dof, 2 * n_dof
     convert = to_phys is not None
@@ -357,6 +400,7 @@ def measure_program(to_phys, outputs, prow, lin, law, ip, weights, scales, okind
         n_piers=int(ip[0]), n_abutment=int(ip[1]), device=int(ip[2]),
         weights=c(weights, dtype=float), scales=c(scales, dtype=float),
         okind=c(okind, dtype=np.int64), oidx=c(oidx, dtype=np.int64), oscale=c(oscale, dtype=float),
+        benchmark=bool(benchmark),
     )  # fmt: skip
 
 

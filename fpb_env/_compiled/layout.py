@@ -60,11 +60,16 @@ OBS_STUCK = 3  # stick flag (1 stuck) of element ``oidx``
 OBS_FORCE = 4  # friction force of element ``oidx``
 OBS_AG = 5  # ground acceleration
 OBS_ACT = 6  # previous action entry ``oidx``
+OBS_PEAK = 7  # running peak: block ``oidx`` < PEAK_AR_BLOCK max over piers, else entry 5 n_piers + oidx - 5
+OBS_CAP = 8  # applied capacity multiplier of friction element ``oidx`` (the actuator's output)
 
 # --- running peaks: blocks of n_piers entries, then two scalars (``peak_size``) ---
 PEAK_VP, PEAK_MP, PEAK_DP, PEAK_DB, PEAK_SLIDING = range(5)  # block b: [b * n_piers, ...)
 PEAK_AR_BLOCK = 5  # |AR| at index 5 * n_piers
 PEAK_FD_OFFSET = 1  # |FD| at index 5 * n_piers + 1
+#: the benchmark reward's inverse references 1/VP_iso, 1/DB_iso, 1/F_hinged (0: no term), set at
+#: reset at indices 5 * n_piers + PEAK_REF_OFFSET + (TERM_SHEAR, TERM_DISP, TERM_FORCE)
+PEAK_REF_OFFSET = 2
 
 # --- the step-info matrix of the vector env, and the single env's info keys, in this order ---
 INFO_KEYS = ("time", "reward_shear", "reward_disp", "reward_force", "reward_action",
@@ -82,8 +87,9 @@ FULL, MODAL = 0, 1
 
 
 def peak_size(n_piers: int) -> int:
-    """Entries of the running-peak vector: five blocks of ``n_piers``, then |AR| and |FD|."""
-    return 5 * n_piers + 2
+    """Entries of the running-peak vector: five blocks of ``n_piers``, then |AR| and |FD|, then
+    the three inverse references of the benchmark reward (``PEAK_REF_OFFSET``)."""
+    return 5 * n_piers + 5
 
 
 class StepModel(NamedTuple):
@@ -174,6 +180,7 @@ class MeasureProgram(NamedTuple):
     okind: np.ndarray  # (n_obs,) OBS_* kinds
     oidx: np.ndarray
     oscale: np.ndarray  # 1 / scale of each entry
+    benchmark: bool  # the benchmark reward (increments of the normalised running peaks)
 
 
 class EpisodeParams(NamedTuple):
@@ -184,6 +191,7 @@ class EpisodeParams(NamedTuple):
     control_dt: float  # [s]
     noise_std: float  # [normalised units]
     max_steps: int  # the TimeLimit cap
+    window_terminates: bool  # the end of the window terminates (benchmark reward), else truncates
 
 
 class VecState(NamedTuple):
@@ -304,10 +312,11 @@ def action_map(ctrl: np.ndarray, lo: np.ndarray, hi: np.ndarray, decay: float,
 
 
 def episode_params(displacement_capacity: float, termination_penalty: float, control_dt: float,
-                   noise_std: float, max_steps: int) -> EpisodeParams:  # fmt: skip
+                   noise_std: float, max_steps: int,
+                   window_terminates: bool = False) -> EpisodeParams:  # fmt: skip
     """An ``EpisodeParams`` with Python scalars of fixed types."""
     return EpisodeParams(float(displacement_capacity), float(termination_penalty), float(control_dt),
-                         float(noise_std), int(max_steps))  # fmt: skip
+                         float(noise_std), int(max_steps), bool(window_terminates))  # fmt: skip
 
 
 def vec_state(N: int, n_act: int, n2: int, q: int, n_obs: int, n_peak: int, n_noise_rows: int,

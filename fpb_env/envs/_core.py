@@ -23,11 +23,23 @@ import numpy as np
 from gymnasium import logger, spaces
 
 from .._compiled.env_kernels import add_noise, measure_program
-from .._compiled.layout import INFO_KEYS, N_SCALES, OBS_ACT, OBS_AG, OBS_LIN, OBS_STUCK, action_map, episode_params
+from .._compiled.layout import (
+    INFO_KEYS,
+    N_SCALES,
+    OBS_ACT,
+    OBS_AG,
+    OBS_LIN,
+    OBS_STUCK,
+    PEAK_AR_BLOCK,
+    PEAK_REF_OFFSET,
+    action_map,
+    episode_params,
+)
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..sim.limits import check_buffers
 from ..sim.simulator import METHODS, Stepper, check_time_step
+from ._benchmark import References, with_peaks
 from ._config import (
     CONTROLS,
     OBSERVATIONS,
@@ -47,6 +59,8 @@ from ._config import (
     pick_motion,
 )
 
+REWARDS = ("dense", "benchmark")
+DEFAULT_WEIGHTS = (1.0, 1.0, 1.0, 0.1)  # weight_shear, weight_disp, weight_force, weight_action
 #: no time-limit cap (the single env's ``TimeLimit`` wrapper is its cap)
 NO_CAP = 2**62
 
@@ -76,6 +90,8 @@ class EnvConfig:
     friction_multiplier_range: tuple[float, float]
     actuator_tau: float  # [s]
     rate_limit: float | None  # [1/s]
+    reward: str  # "dense" or "benchmark"
+    observe_peaks: bool
     weights: tuple[float, float, float, float]  # shear, disp, force, action (layout.TERM_*)
     scales: tuple[float, float, float]  # shear [N], disp [m], force [N]
     displacement_capacity: float  # [m]
@@ -95,8 +111,10 @@ class EnvConfig:
                 tail_duration: float = 10.0, control_dt: float = 0.02, dt: float = 0.005,
                 method: str = "exact", friction_multiplier_range: tuple[float, float] = (0.5, 4.0),
                 actuator_tau: float = 0.0, rate_limit: float | None = None,
-                weight_shear: float = 1.0, weight_disp: float = 1.0, weight_force: float = 1.0,
-                weight_action: float = 0.1, shear_scale: float | None = None,
+                reward: str = "dense", observe_peaks: bool = False,
+                weight_shear: float | None = None, weight_disp: float | None = None,
+                weight_force: float | None = None, weight_action: float | None = None,
+                shear_scale: float | None = None,
                 disp_scale: float = 0.2, force_scale: float | None = None,
                 displacement_capacity: float = 0.6,
                 termination_penalty: float = 1000.0) -> EnvConfig:  # fmt: skip
@@ -125,9 +143,18 @@ class EnvConfig:
             raise ValueError(
                 f"synthetic_site must be one of {sorted(SITE_PRESETS)}, got {synthetic_site!r}"
             )
-        weights = tuple(_nonneg(name, w) for name, w in (
-            ("weight_shear", weight_shear), ("weight_disp", weight_disp),
-            ("weight_force", weight_force), ("weight_action", weight_action)))  # fmt: skip
+        if not isinstance(reward, str) or reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+        observe_peaks = _bool("observe_peaks", observe_peaks)
+        given = (("weight_shear", weight_shear), ("weight_disp", weight_disp),
+                 ("weight_force", weight_force), ("weight_action", weight_action))  # fmt: skip
+        if reward == "benchmark":
+            for name, w in given:
+                if w is not None:
+                    raise ValueError(f"{name}={w!r} does not apply to reward='benchmark' (it has no "
+                                     "weights); leave it unset")  # fmt: skip
+        weights = tuple(_nonneg(name, d if w is None else w)
+                        for (name, w), d in zip(given, DEFAULT_WEIGHTS, strict=True))  # fmt: skip
         model = build_model(control, bridge)
         if control in ("friction", "both"):
             _check_mu_range(model, c_range, friction_multiplier_range)
@@ -141,22 +168,24 @@ class EnvConfig:
         )  # fmt: skip
         assert len(scales) == N_SCALES
         controls = control_map(model, control, per_bearing, c_range)
+        tau = _nonneg("actuator_tau", actuator_tau)
+        program = observation_program(model, controls.bearings, observation, scales, controls.n_act)
+        if observe_peaks:
+            program = with_peaks(program, model, controls, scales, tau > 0.0)
         return cls(
             control=control, per_bearing=per_bearing, observation=observation,
             obs_noise_std=_nonneg("obs_noise_std", obs_noise_std), pga_range_g=pga,
             synthetic_duration=_nonneg("synthetic_duration", synthetic_duration, positive=True),
             synthetic_site=synthetic_site, tail_duration=_nonneg("tail_duration", tail_duration),
             control_dt=control_dt, dt=dt, substeps=int(sub), method=method,
-            friction_multiplier_range=c_range, actuator_tau=_nonneg("actuator_tau", actuator_tau),
+            friction_multiplier_range=c_range, actuator_tau=tau,
             rate_limit=None if rate_limit is None else _nonneg("rate_limit", rate_limit, positive=True),
-            weights=weights, scales=scales,
+            reward=reward, observe_peaks=observe_peaks, weights=weights, scales=scales,
             displacement_capacity=_nonneg("displacement_capacity", displacement_capacity,
                                           positive=True, allow_inf=True),
             termination_penalty=_nonneg("termination_penalty", termination_penalty),
             model=model, suite=build_suite(ground_motions), weight=float(w_total),
-            controls=controls,
-            program=observation_program(model, controls.bearings, observation, scales,
-                                        controls.n_act),
+            controls=controls, program=program,
         )  # fmt: skip
 
 
@@ -214,9 +243,15 @@ class EnvCore:
         self.action_map = action_map(cm.ctrl, cm.lo, cm.hi, decay, max_step)
         self.program = measure_program(self.stepper.to_physical, prog.outputs, prog.prow, prog.lin,
                                        cm.law, prog.ip, c.weights, c.scales, prog.okind, prog.oidx,
-                                       prog.oscale, m.n_dof, m.n_friction)  # fmt: skip
+                                       prog.oscale, m.n_dof, m.n_friction,
+                                       benchmark=c.reward == "benchmark")  # fmt: skip
         self.episode = episode_params(c.displacement_capacity, c.termination_penalty, c.control_dt,
-                                      c.obs_noise_std, NO_CAP)  # fmt: skip
+                                      c.obs_noise_std, NO_CAP,
+                                      window_terminates=c.reward == "benchmark")  # fmt: skip
+        #: the benchmark reward's references (None under the dense reward), and where their
+        #: inverses go in the peak vector
+        self.references = References(c) if c.reward == "benchmark" else None
+        self._i_ref = PEAK_AR_BLOCK * m.spec.n_piers + PEAK_REF_OFFSET
         self.action_space = spaces.Box(-1.0, 1.0, shape=(cm.n_act,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
         self.observation_labels = tuple(nm for nm, _ in prog.names)
@@ -253,6 +288,14 @@ class EnvCore:
                       duration=gm.duration + c.tail_duration, what="env episode")  # fmt: skip
         ag = np.ascontiguousarray(gm.sample(np.arange(n_steps + 1) * c.dt))
         return Episode(gm, record_seed, ag, n_ctrl)
+
+    def start_peaks(self, episode: Episode, peak: np.ndarray) -> None:
+        """Zero the running peaks ``peak`` of a new episode; under the benchmark reward put the
+        inverse references of the episode (``References.inverse``) into their slots."""
+        peak[:] = 0.0
+        if self.references is not None:
+            i = self._i_ref
+            peak[i : i + 3] = self.references.inverse(episode.ag, episode.ground_motion.name)
 
     def reset_info(self, episode: Episode) -> dict[str, Any]:
         """The ``info`` of a reset."""

@@ -156,6 +156,8 @@ class VecRows:
         core = self.core
         ep = core.draw_episode(rng, options, 8 * self.num_envs)  # one ag column for every row
         st = self._st
+        peak = np.zeros(st.peak.shape[1])
+        core.start_peaks(ep, peak)  # before the row changes (it may raise)
         n = ep.ag.size
         if st.ag.shape[1] < n:
             width = max(n, st.ag.shape[1] * 5 // 4)
@@ -166,8 +168,9 @@ class VecRows:
             self._st = st = st._replace(ag=wide)  # the record is rebuilt, not re-packed
             self._pack()
         st.ag[i, :n] = ep.ag
-        for a in (st.z, st.f, st.status, st.v, st.peak):
+        for a in (st.z, st.f, st.status, st.v):
             a[i] = 0
+        st.peak[i] = peak
         clear_cache(vec_cache(st), i)
         st.w_prev[i] = ep.ag[0]
         st.level[i] = self.config.controls.level0

@@ -72,10 +72,12 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
         friction_multiplier_range: tuple[float, float] = (0.5, 4.0),
         actuator_tau: float = 0.0,
         rate_limit: float | None = None,
-        weight_shear: float = 1.0,
-        weight_disp: float = 1.0,
-        weight_force: float = 1.0,
-        weight_action: float = 0.1,
+        reward: str = "dense",
+        observe_peaks: bool = False,
+        weight_shear: float | None = None,
+        weight_disp: float | None = None,
+        weight_force: float | None = None,
+        weight_action: float | None = None,
         shear_scale: float | None = None,
         disp_scale: float = 0.2,
         force_scale: float | None = None,
@@ -175,6 +177,8 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
         super().reset(seed=seed)
         core = self.core
         ep = core.draw_episode(self.np_random, core.check_options(options), self._row_bytes)
+        self._done = True  # until the episode has started (the references may raise)
+        core.start_peaks(ep, self._peak)
         self.ground_motion = ep.ground_motion
         self._n_ctrl = ep.n_ctrl
         self._ag = ep.ag
@@ -189,7 +193,6 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
         self._level[:] = self._level0
         self._a_prev[:] = self._a0
         self._k, self._done = 0, False
-        self._peak[:] = 0.0
         obs = core.initial_obs(self._a_prev, float(self._ag[0]),
                                np.empty(core.n_obs, dtype=np.float32), self.np_random)  # fmt: skip
         self._reset_info = core.reset_info(ep)
