@@ -10,15 +10,24 @@ N copies of the single env.
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium
 
 ENTRY_POINT = "fpb_env.envs.bridge_env:FPBBridgeEnv"
 VECTOR_ENTRY_POINT = "fpb_env.envs.vector_env:FPBBridgeVectorEnv"
 MAX_EPISODE_STEPS = 100_000  # safety cap only: 2000 s at control_dt = 0.02 s
-ENV_KWARGS: dict[str, dict[str, str]] = {
+#: v1: the benchmark reward (the return is minus the mean criterion), the running peaks and
+#: the applied level observed, a first-order actuator lag of 0.02 s (a semi-active device's
+#: eta = 50 1/s, Dyke et al. 1996)
+V1_KWARGS: dict[str, Any] = {"reward": "benchmark", "observe_peaks": True, "actuator_tau": 0.02}
+ENV_KWARGS: dict[str, dict[str, Any]] = {
     "fpb_env/FPBBridge-v0": {"control": "abutment"},
     "fpb_env/FPBBridgeFriction-v0": {"control": "friction"},
     "fpb_env/FPBBridgeCombined-v0": {"control": "both"},
+    "fpb_env/FPBBridge-v1": {"control": "abutment", **V1_KWARGS},
+    "fpb_env/FPBBridgeFriction-v1": {"control": "friction", **V1_KWARGS},
+    "fpb_env/FPBBridgeCombined-v1": {"control": "both", **V1_KWARGS},
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 
