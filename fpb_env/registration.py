@@ -17,24 +17,38 @@ import gymnasium
 ENTRY_POINT = "fpb_env.envs.bridge_env:FPBBridgeEnv"
 VECTOR_ENTRY_POINT = "fpb_env.envs.vector_env:FPBBridgeVectorEnv"
 MAX_EPISODE_STEPS = 100_000  # safety cap only: 2000 s at control_dt = 0.02 s
-#: v1: the benchmark reward (the return is minus the mean criterion), the running peaks and
-#: the applied level observed, a first-order actuator lag of 0.02 s (a semi-active device's
-#: eta = 50 1/s, Dyke et al. 1996)
-V1_KWARGS: dict[str, Any] = {"reward": "benchmark", "observe_peaks": True, "actuator_tau": 0.02}
 ENV_KWARGS: dict[str, dict[str, Any]] = {
     "fpb_env/FPBBridge-v0": {"control": "abutment"},
     "fpb_env/FPBBridgeFriction-v0": {"control": "friction"},
     "fpb_env/FPBBridgeCombined-v0": {"control": "both"},
+}
+#: v1: the benchmark reward (the return is minus the mean criterion), the running peaks and
+#: the applied level observed, a first-order actuator lag of 0.02 s (a semi-active device's
+#: eta = 50 1/s, Dyke et al. 1996)
+V1_KWARGS: dict[str, Any] = {"reward": "benchmark", "observe_peaks": True, "actuator_tau": 0.02}
+V1_ENV_KWARGS: dict[str, dict[str, Any]] = {
     "fpb_env/FPBBridge-v1": {"control": "abutment", **V1_KWARGS},
     "fpb_env/FPBBridgeFriction-v1": {"control": "friction", **V1_KWARGS},
     "fpb_env/FPBBridgeCombined-v1": {"control": "both", **V1_KWARGS},
 }
+V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 
 
 def register_envs() -> None:
     """Register every id of :data:`ENV_IDS` not yet in ``gymnasium.registry`` (idempotent)."""
-    for env_id, kwargs in ENV_KWARGS.items():
+    _register(ENV_KWARGS)
+
+
+def register_v1_envs() -> None:
+    """Register the v1 ids (:data:`V1_IDS`; idempotent). Not called on import yet: once a v1
+    id is registered, Gymnasium's ``make`` of a v0 id warns that it "is out of date"
+    (``DeprecationWarning``), which the v0 API tests refuse."""
+    _register(V1_ENV_KWARGS)
+
+
+def _register(table: dict[str, dict[str, Any]]) -> None:
+    for env_id, kwargs in table.items():
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(

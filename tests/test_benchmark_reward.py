@@ -19,11 +19,11 @@ from fpb_env.analysis.metrics import W_REFERENCE, response_measures
 from fpb_env.envs.bridge_env import FPBBridgeEnv
 from fpb_env.envs.vector_env import FPBBridgeVectorEnv
 from fpb_env.motion.suites import load_folder
+from fpb_env.registration import V1_IDS, register_v1_envs
 
 from conftest import RECORDS
 
 V1 = {"reward": "benchmark", "observe_peaks": True, "actuator_tau": 0.02}
-V1_IDS = ("fpb_env/FPBBridge-v1", "fpb_env/FPBBridgeFriction-v1", "fpb_env/FPBBridgeCombined-v1")
 FEW = ("elcentro_1940_ns", "kobe_1995_jma_ns_bench30s", "northridge_1994_rinaldi_228")
 
 
@@ -266,8 +266,18 @@ def test_dense_reward_unchanged_by_the_new_arguments():
     assert tra and not ta  # dense: the window end truncates
 
 
+@pytest.fixture
+def v1_ids():
+    """The v1 ids registered for one test, then removed again (registered, they make every
+    v0 ``make`` warn that v0 is out of date)."""
+    register_v1_envs()
+    yield V1_IDS
+    for env_id in V1_IDS:
+        gym.registry.pop(env_id, None)
+
+
 @pytest.mark.parametrize("env_id", V1_IDS)
-def test_v1_checkers(env_id):
+def test_v1_checkers(env_id, v1_ids):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
