@@ -29,7 +29,6 @@ from .layout import (
     N_TERMS,
     OBS_ACT,
     OBS_AG,
-    OBS_CAP,
     OBS_FORCE,
     OBS_LIN,
     OBS_PEAK,

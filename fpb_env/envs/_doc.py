@@ -95,9 +95,19 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     Bearings are ordered by pier (left first). For the paper's bridge the full observation has
     8 + 6 + 2 + 1 + 1 + n_act entries, the sensors one 4 + 6 + 2 + 1 + 1 + n_act.
 
+    ``observe_peaks=True`` appends, after the previous action (no noise on them), the running
+    peaks of the episode so far: ``peak_pier_shear`` (max over piers of |VP|, ``shear_scale``),
+    ``peak_deck_disp`` (max over piers of |DB|, ``disp_scale``) and, with a device,
+    ``peak_device_force`` (|F_device|, ``force_scale``); with ``actuator_tau > 0`` also
+    ``applied_multiplier_<k>``, the capacity multiplier applied at the step end by the element
+    that action entry k drives first (the actuator's state; for the device it is the level).
+    The benchmark reward depends on them, so with them the problem is Markov. The per-record
+    references of that reward are privileged and never observed.
+
     ## Rewards
 
-    Per control step, with the maxima taken over its simulation substeps:
+    ``reward="dense"`` (the default): per control step, with the maxima taken over its
+    simulation substeps:
 
     ``reward = -(weight_shear max_i |VP_i| / shear_scale + weight_disp max_i |DB_i| / disp_scale
     + weight_force |F_device| / force_scale + weight_action mean_k |a_k - a_prev,k| / 2)``,
@@ -112,6 +122,27 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     ``deck_end_force_left``, the hinged bridge's AR analogue, on a rigid abutment; the abutment
     spring force ``AR_left`` on a flexible one), ``max_sliding_cm`` and ``time`` [s].
 
+    ``reward="benchmark"`` (the v1 ids): with ``M`` the running peaks over the substeps so far
+    (max over piers of |VP|, max over piers of |DB|, and |F_device|),
+
+    ``reward = -(dM_VP / VP_iso + dM_DB / DB_iso + dM_F / F_hinged) / 3``
+
+    in float64, no action term, so the undiscounted return is minus the per-record mean
+    criterion ``(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3`` of ``agents.evaluation`` (use
+    gamma = 1 or close to it). The references are computed at reset on the episode's own ``ag``
+    and window by the compiled stepper: the isolated bridge (device multiplier 0, bearings at
+    1) and the hinged one (device at 1 from the first substep), with no lag, no rate limit and
+    no displacement capacity, i.e. device levels 0 and 1 of ``FPBBridge-v0``, which
+    ``agents.evaluation.references`` runs (the bearings at 1 for every ``control``; DB is the
+    deck displacement at the bearings, J3's). They are cached per env by ``ag``. A zero
+    isolated peak gives a zero term, and so does a zero device force (the divisor stays 3), as
+    ``record_score``; a zero hinged force on a record that moves the bridge, with a device that
+    can carry force, raises ``ValueError`` at reset (the term would be infinite). Without a
+    device (``control="friction"``) the force term is absent (J9 of the abutment reaction is
+    not part of this reward). ``info["reward_shear"]``, ``"reward_disp"``, ``"reward_force"``
+    hold the three signed increments divided by 3, ``"reward_action"`` 0. The ``weight_*``
+    arguments do not apply and raise ``ValueError`` if given.
+
     ## Starting State
 
     At rest, all friction elements stuck, the device at level 0 and the bearings at multiplier
@@ -124,9 +155,14 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     ## Episode End
 
     * Truncation when the record and a free-vibration tail of ``tail_duration`` end (the time
-      is not observed, so this is a time limit outside the MDP).
+      is not observed, so this is a time limit outside the MDP). Under ``reward="benchmark"``
+      the end of the window is a termination instead: the criterion ends there, so a critic
+      must not bootstrap past it.
     * Termination, with ``-termination_penalty``, when a bearing's sliding exceeds
-      ``displacement_capacity``.
+      ``displacement_capacity``. Under ``reward="benchmark"`` the penalty is added to the last
+      reward and the episode stops early, so the return is then ``-score`` of the truncated
+      response minus the penalty, not ``-score`` of the record: the identity holds only with
+      ``displacement_capacity=inf`` (``agents.evaluation.EVAL_KWARGS``) or when it is not hit.
 
     At the last step ``info["peaks"]`` holds the episode's ``SimulationResult.peaks()`` (VP kN,
     MP kN-m, DP/DB/S cm, AR kN, FD kN): equal to those of ``fpb_env.simulate`` with the same
@@ -155,8 +191,10 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     | ``friction_multiplier_range`` | (0.5, 4.0) | range of the bearing capacity multiplier c [-] |
     | ``actuator_tau`` | 0.0 | actuator time constant [s]; 0: none |
     | ``rate_limit`` | None | max rate of the normalised level [1/s]; None: none |
-    | ``weight_shear``, ``weight_disp``, ``weight_force`` | 1.0 | reward weights (>= 0) |
-    | ``weight_action`` | 0.1 | reward weight of the action change (>= 0) |
+    | ``reward`` | ``"dense"`` | ``"dense"`` or ``"benchmark"`` (see Rewards) |
+    | ``observe_peaks`` | False | append the running peaks (and the applied level) |
+    | ``weight_shear``, ``weight_disp``, ``weight_force`` | None | dense reward weights (>= 0); None: 1.0 |
+    | ``weight_action`` | None | dense reward weight of the action change (>= 0); None: 0.1 |
     | ``shear_scale`` | None | pier-shear scale [N]; None: 0.1 W |
     | ``disp_scale`` | 0.2 | deck-displacement scale [m] |
     | ``force_scale`` | None | device-force scale [N]; None: W |
@@ -177,5 +215,10 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
 
     ## Version History
 
-    * v0: initial release.
+    * v0: initial release (dense reward, truncation at the window end, no actuator lag).
+    * v1: the benchmark reward (the return is minus the mean criterion; the window end
+      terminates), the running peaks and the applied level observed (``observe_peaks=True``),
+      a first-order actuator lag ``actuator_tau=0.02`` s (a semi-active device, eta = 50 1/s,
+      Dyke et al. 1996). Registered by ``fpb_env.registration.register_v1_envs()`` (not on
+      import yet: a registered v1 makes Gymnasium warn on every v0 ``make``).
     """
