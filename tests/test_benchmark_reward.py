@@ -81,8 +81,14 @@ def test_return_is_minus_score_combined():
     assert max(gaps) < 1e-9
 
 
+def test_return_is_minus_score_friction():
+    # no device: the force term is absent, and the isolated bridge's J9 (abutment) is 0
+    gaps = [abs(r - s) for r, s in single_returns(synthetic_records(2, 6.0), control="friction")]
+    assert max(gaps) < 1e-9
+
+
 @pytest.mark.expensive
-@pytest.mark.parametrize("control", ["abutment", "both"])
+@pytest.mark.parametrize("control", ["abutment", "both", "friction"])
 def test_return_is_minus_score_every_record(control):
     gaps = [abs(r - s) for r, s in single_returns(shared_records(), control=control)]
     assert max(gaps) < 1e-9
