@@ -78,7 +78,11 @@ class References:
         self.device = m.device_index
         prog = config.program
         self.n_piers = int(prog.ip[0])
-        self.rows = np.ascontiguousarray(prog.outputs[prog.prow][:, : m.n_dof].T)
+        # the output rows (VP, MP, DP, DB per pier, AR) in the stepper's own coordinates (modal:
+        # O T[:n, :n]), read off its history without converting every state to physical
+        O = prog.outputs[prog.prow][:, : m.n_dof]
+        T = self.stepper.to_physical
+        self.rows = np.ascontiguousarray((O if T is None else O @ T[: m.n_dof, : m.n_dof]).T)
         q = m.n_friction
         self.cap_iso = np.ones(q)
         self.cap_hinged = np.ones(q)
@@ -96,7 +100,7 @@ class References:
         st.reset(float(ag[0]))
         n = ag.size - 1
         st.advance(ag[1:], cap[:n])
-        y = st.Z[:n, : self.model.n_dof] @ self.rows
+        y = st.history.Z[:n, : self.model.n_dof] @ self.rows
         p = self.n_piers
         vp = float(np.abs(y[:, PEAK_VP * p : (PEAK_VP + 1) * p]).max(initial=0.0))
         db = float(np.abs(y[:, PEAK_DB * p : (PEAK_DB + 1) * p]).max(initial=0.0))
