@@ -25,8 +25,8 @@ Both functions are cached. ``shear_balance._paper_step`` allocates and sets ``_n
 itself: a callee inherits ``_nrt=False`` from its caller otherwise.
 
 Numba's cache keys a function by its own file only, and these inline code from
-``kernel.py``, ``shear_balance.py`` and ``env_kernels.py``: ``fpb_env._compiled._guard`` drops the
-package's cache files on import when any compiled source changed.
+``kernel.py``, ``shear_balance.py`` and ``env_kernels.py``: ``fpb_env._compiled._cache`` keys the
+cache of every function in this folder by the digest of all its sources instead.
 
 Units: SI (forces N, displacements m, ag m/s^2); ``out`` and ``info`` by the slots of ``layout``.
 """
