@@ -1,6 +1,7 @@
 """Registration of the ``fpb_env`` environments with Gymnasium.
 
-``import fpb_env`` calls :func:`register_envs`, so ``gymnasium.make("fpb_env/FPBBridge-v0")``
+``import fpb_env`` calls :func:`register_envs` (the v0 and v1 ids), so
+``gymnasium.make("fpb_env/FPBBridge-v0")``
 works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
 Every id also has a ``vector_entry_point``, the native
 :class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv`: ``gymnasium.make_vec(id, num_envs=N)`` (and
@@ -36,14 +37,19 @@ ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 
 
 def register_envs() -> None:
-    """Register every id of :data:`ENV_IDS` not yet in ``gymnasium.registry`` (idempotent)."""
+    """Register every id of :data:`ENV_IDS` and :data:`V1_IDS` not yet in
+    ``gymnasium.registry`` (idempotent).
+
+    With a v1 id registered, Gymnasium's ``make`` of the matching v0 id warns that it "is out
+    of date" (a ``DeprecationWarning``, Gymnasium's own advice, as for ``CartPole-v0``); the
+    v0 ids still build exactly the v0 env.
+    """
     _register(ENV_KWARGS)
+    _register(V1_ENV_KWARGS)
 
 
 def register_v1_envs() -> None:
-    """Register the v1 ids (:data:`V1_IDS`; idempotent). Not called on import yet: once a v1
-    id is registered, Gymnasium's ``make`` of a v0 id warns that it "is out of date"
-    (``DeprecationWarning``), which the v0 API tests refuse."""
+    """Register the v1 ids (:data:`V1_IDS`; idempotent; :func:`register_envs` does it too)."""
     _register(V1_ENV_KWARGS)
 
 

@@ -274,12 +274,10 @@ def test_dense_reward_unchanged_by_the_new_arguments():
 
 @pytest.fixture
 def v1_ids():
-    """The v1 ids registered for one test, then removed again (registered, they make every
-    v0 ``make`` warn that v0 is out of date)."""
+    """The v1 ids (registered on ``import fpb_env``; registering again is a no-op)."""
     register_v1_envs()
-    yield V1_IDS
-    for env_id in V1_IDS:
-        gym.registry.pop(env_id, None)
+    assert all(env_id in gym.registry for env_id in V1_IDS)
+    return V1_IDS
 
 
 @pytest.mark.parametrize("env_id", V1_IDS)

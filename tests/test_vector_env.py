@@ -173,7 +173,9 @@ def test_make_vec_uses_the_vector_entry_point():
         warnings.simplefilter("always")
         envs = gym.make_vec("fpb_env/FPBBridgeCombined-v0", num_envs=5,
                             vectorization_mode="vector_entry_point", **SHORT)  # fmt: skip
-    assert [str(w.message) for w in caught] == []
+    # only Gymnasium's advice that a newer version (v1) of the id exists
+    assert [str(w.message) for w in caught if "is out of date" not in str(w.message)] == []
+    assert all(issubclass(w.category, DeprecationWarning) for w in caught)
     assert isinstance(envs, FPBBridgeVectorEnv) and envs.num_envs == 5
     assert envs.single_env.control == "both"
     assert envs.max_episode_steps == gym.spec("fpb_env/FPBBridgeCombined-v0").max_episode_steps

@@ -219,6 +219,7 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     * v1: the benchmark reward (the return is minus the mean criterion; the window end
       terminates), the running peaks and the applied level observed (``observe_peaks=True``),
       a first-order actuator lag ``actuator_tau=0.02`` s (a semi-active device, eta = 50 1/s,
-      Dyke et al. 1996). Registered by ``fpb_env.registration.register_v1_envs()`` (not on
-      import yet: a registered v1 makes Gymnasium warn on every v0 ``make``).
+      Dyke et al. 1996). The class defaults stay v0's; v1 is the registration kwargs
+      (``fpb_env.registration.V1_KWARGS``). Since v1 exists, Gymnasium's ``make`` of a v0 id
+      warns that it "is out of date"; the v0 ids build exactly the v0 env.
     """
