@@ -205,7 +205,8 @@ def test_zero_device_force_gives_zero_term():
 def test_zero_hinged_force_raises_at_reset():
     env = FPBBridgeEnv(synthetic_duration=3.0, tail_duration=1.0, reward="benchmark")
     refs = env.core.references
-    refs.peaks = lambda ag: ((1.0, 1.0, 0.0), (0.5, 0.5, 0.0))  # a hinged device carrying nothing
+    # a hinged device carrying nothing: the runs come in (isolated, hinged) pairs
+    refs.run = lambda ags, caps: np.array([[1.0, 1.0, 0.0], [0.5, 0.5, 0.0]] * (len(ags) // 2))
     with pytest.raises(ValueError, match="F_hinged"):
         env.reset(seed=0)
     with pytest.raises(RuntimeError):

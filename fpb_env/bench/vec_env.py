@@ -16,7 +16,7 @@ average is recorded. ``--episode`` also times one whole episode of every sub-env
 that resets them all (the amortised rate, resets included). Run from the repository root:
 
     python scripts/bench_vec_env.py [--sizes 1,16,256,1024] [--steps 200] [--repeat 7]
-        [--episode] [--out bench_vec_env.json]
+        [--episode] [--env-ids fpb_env/FPBBridge-v0,fpb_env/FPBBridge-v1] [--out bench_vec_env.json]
 """
 
 from __future__ import annotations
@@ -54,16 +54,19 @@ def _time(step, actions: np.ndarray, steps: int, repeat: int) -> tuple[float, fl
     return best, cpu
 
 
-def bench_gymnasium(n: int, steps: int, repeat: int, episode: bool, kwargs: dict) -> dict:
-    """Rates of ``gymnasium.make_vec`` (the native vector env) with ``n`` sub-envs."""
-    envs = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+def bench_gymnasium(n: int, steps: int, repeat: int, episode: bool, kwargs: dict,
+                    env_id: str = ENV_ID) -> dict:  # fmt: skip
+    """Rates of ``gymnasium.make_vec(env_id)`` (the native vector env) with ``n`` sub-envs."""
+    envs = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1.0, 1.0, (64, *envs.action_space.shape)).astype(np.float32)
     for a in actions[:3]:  # warm-up (compiles on a cold cache)
         envs.step(a)
     wall, cpu = _time(envs.step, actions, steps, repeat)
-    out = _rates("gymnasium make_vec", n, steps, wall, cpu, envs.unwrapped.substeps)
+    name = "gymnasium make_vec" + ("" if env_id == ENV_ID else f" {env_id.split('-')[-1]}")
+    out = _rates(name, n, steps, wall, cpu, envs.unwrapped.substeps)
+    out["env_id"] = env_id
     if episode:
         envs.reset(seed=1)
         n_ctrl = int(envs.unwrapped.get_attr("n_steps")[0])
@@ -110,6 +113,9 @@ def main(argv: list[str] | None = None) -> dict | int:
     p.add_argument("--repeat", type=int, default=7, help="timing windows (best is kept)")
     p.add_argument("--episode", action="store_true", help="also time whole episodes with resets")
     p.add_argument("--skip-sb3", action="store_true", help="only the Gymnasium vector env")
+    p.add_argument("--env-ids", default=ENV_ID,
+                   help="comma-separated ids of the Gymnasium rows (e.g. fpb_env/FPBBridge-v0,"
+                        "fpb_env/FPBBridge-v1: with --episode, the v1/v0 ratio of whole episodes)")
     p.add_argument("--out", help="write the results as JSON")
     p.add_argument("--overwrite", action="store_true", help="overwrite an existing --out file")
     args = p.parse_args(argv)
@@ -128,7 +134,8 @@ def main(argv: list[str] | None = None) -> dict | int:
     load0 = os.getloadavg()
     for n in sizes:
         steps = max(20, min(args.steps, 200_000 // n))
-        rows.append(bench_gymnasium(n, steps, args.repeat, args.episode, kwargs))
+        for env_id in [e for e in args.env_ids.split(",") if e]:
+            rows.append(bench_gymnasium(n, steps, args.repeat, args.episode, kwargs, env_id))
         if not args.skip_sb3:
             rows.append(bench_sb3(n, steps, args.repeat, kwargs, step_info=True))
             rows.append(bench_sb3(n, steps, args.repeat, kwargs, step_info=False))
@@ -150,6 +157,13 @@ def main(argv: list[str] | None = None) -> dict | int:
         verdict = rate >= GOAL
         print(f"\ngoal >= {GOAL:,} bridge-steps/s at N = 256: {'MET' if verdict else 'NOT met'} "
               f"({rate:,.0f})")  # fmt: skip
+    for n in sizes:  # issue 11: v1 whole episodes (resets and references included) >= 1/3 of v0
+        ep = {r["env_id"]: r.get("episode_bridge_steps_per_s") for r in rows
+              if r["num_envs"] == n and "env_id" in r}  # fmt: skip
+        v0, v1 = ep.get(ENV_ID), ep.get("fpb_env/FPBBridge-v1")
+        if v0 and v1:
+            print(f"whole episodes at N = {n}: v1 / v0 = {v1 / v0:.3f} (goal >= 1/3: "
+                  f"{'MET' if v1 / v0 >= 1 / 3 else 'NOT met'})")  # fmt: skip
     load1 = os.getloadavg()
     print(f"load average {load0[0]:.2f} -> {load1[0]:.2f} on {os.cpu_count()} CPUs; numba "
           f"{numba.__version__}, {numba.get_num_threads()} threads, layer "

@@ -11,8 +11,9 @@ with ``M`` the running peaks over the substeps so far (max over piers of |VP|, m
 ``ag`` (the dt grid, the whole window), the isolated reference (device multiplier 0, bearings
 at 1) and the hinged one (device at 1 from the first substep), both with no lag, no rate limit
 and no displacement capacity: the device levels 0 and 1 of ``FPBBridge-v0`` that
-``agents.evaluation.references`` runs, by the same compiled stepper (``Stepper.advance`` with a
-constant capacity, in one block) and the same output rows as the env's running peaks. Their
+``agents.evaluation.references`` runs, by the same compiled step (``kernel._steps``, run by
+``_compiled.ref_kernel``: all the references of one reset in one parallel call, peaks only) and
+the same output rows as the env's running peaks. Their
 inverses go into the peak vector of the episode (``layout.PEAK_REF_OFFSET``), where the kernel
 reads them; they are never observed.
 
@@ -31,9 +32,23 @@ import dataclasses
 from collections import OrderedDict
 from typing import Any
 
+import numba
 import numpy as np
 
-from .._compiled.layout import OBS_CAP, OBS_PEAK, PEAK_AR_BLOCK, PEAK_DB, PEAK_FD_OFFSET, PEAK_VP
+from .._compiled.kernel import CHUNK_STRIDE
+from .._compiled.layout import (
+    OBS_CAP,
+    OBS_PEAK,
+    PEAK_AR_BLOCK,
+    PEAK_DB,
+    PEAK_FD_OFFSET,
+    PEAK_VP,
+    history,
+    plain,
+    solver_cache,
+    solver_work,
+)
+from .._compiled.ref_kernel import reference_peaks
 from ..sim.simulator import Stepper
 
 CACHE_SIZE = 256  # references kept per env (keyed by the episode's ag)
@@ -65,11 +80,17 @@ def with_peaks(program: Any, model: Any, controls: Any, scales: tuple[float, flo
 class References:
     """The isolated and hinged references of the benchmark reward, per episode (cached).
 
+    The reference runs go through ``_compiled.ref_kernel.reference_peaks``: every uncached
+    episode of one reset (one row, or all rows a vector env resets together) and both
+    references in one parallel call, with no history kept.
+
     Parameters
     ----------
     config : EnvConfig
         The env's configuration (its model, ``dt`` and method).
     """
+
+    BLOCK = 256  # steps per History block of a reference run
 
     def __init__(self, config: Any) -> None:
         m = config.model
@@ -77,12 +98,14 @@ class References:
         self.stepper = Stepper(m, config.dt, config.method)
         self.device = m.device_index
         prog = config.program
-        self.n_piers = int(prog.ip[0])
-        # the output rows (VP, MP, DP, DB per pier, AR) in the stepper's own coordinates (modal:
-        # O T[:n, :n]), read off its history without converting every state to physical
+        self.n_piers = p = int(prog.ip[0])
+        # the VP and DB output rows in the stepper's own coordinates (modal: O T[:n, :n]), so
+        # the kernel reads them off the state it steps without converting it to physical
         O = prog.outputs[prog.prow][:, : m.n_dof]
         T = self.stepper.to_physical
-        self.rows = np.ascontiguousarray((O if T is None else O @ T[: m.n_dof, : m.n_dof]).T)
+        rows = (O if T is None else O @ T[: m.n_dof, : m.n_dof]).T
+        self.rows = np.ascontiguousarray(np.hstack([rows[:, PEAK_VP * p : (PEAK_VP + 1) * p],
+                                                    rows[:, PEAK_DB * p : (PEAK_DB + 1) * p]]))
         q = m.n_friction
         self.cap_iso = np.ones(q)
         self.cap_hinged = np.ones(q)
@@ -91,50 +114,74 @@ class References:
             self.cap_iso[self.device] = 0.0
             e = m.friction[self.device]
             self.dev_capacity = e.normal_load * max(e.mu_max, e.mu_min)
-        self._caps: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        r, n2 = numba.config.NUMBA_NUM_THREADS * CHUNK_STRIDE, 2 * m.n_dof
+        self._scratch = (np.zeros((r, n2)), np.zeros((r, q)), np.zeros((r, q), dtype=np.int8),
+                         np.zeros((r, q)), np.zeros((r, self.BLOCK, q)),
+                         plain(solver_cache(q, r)), plain(history(self.BLOCK, n2, q, r)),
+                         plain(solver_work(q, n2, r)))  # fmt: skip
         self._cache: OrderedDict[tuple[int, bytes], np.ndarray] = OrderedDict()
 
-    def _run(self, ag: np.ndarray, cap: np.ndarray) -> tuple[float, float, float]:
-        """Peaks (max over piers of |VP|, of |DB|, and |F_device|) of one constant capacity."""
-        st = self.stepper
-        st.reset(float(ag[0]))
-        n = ag.size - 1
-        st.advance(ag[1:], cap[:n])
-        y = st.history.Z[:n, : self.model.n_dof] @ self.rows
-        p = self.n_piers
-        vp = float(np.abs(y[:, PEAK_VP * p : (PEAK_VP + 1) * p]).max(initial=0.0))
-        db = float(np.abs(y[:, PEAK_DB * p : (PEAK_DB + 1) * p]).max(initial=0.0))
-        fd = 0.0 if self.device is None else float(np.abs(st.F[:n, self.device]).max(initial=0.0))
-        return vp, db, fd
+    def run(self, ags: list[np.ndarray], caps: np.ndarray) -> np.ndarray:
+        """Peaks ``(R, 3)`` (max over piers of |VP|, of |DB|, and |F_device|) [N, m, N] of the
+        runs from rest on ``ags[r]`` (t = 0 first, on the dt grid) with the constant
+        multipliers ``caps[r]``; ``ValueError`` if a run leaves the state's range."""
+        R = len(ags)
+        n = np.array([a.size - 1 for a in ags], dtype=np.int64)
+        w = np.zeros((R, int(n.max(initial=0)) + 1))
+        for i, a in enumerate(ags):
+            w[i, : a.size] = a
+        out = np.zeros((R, 3))
+        chunks = max(1, min(R, numba.get_num_threads()))
+        dev = -1 if self.device is None else int(self.device)
+        reference_peaks(self.stepper.kernel_model, w, n, np.ascontiguousarray(caps, dtype=float),
+                        self.rows, self.n_piers, dev, out, chunks, *self._scratch)  # fmt: skip
+        if not np.all(np.isfinite(out)):
+            bad = np.flatnonzero(~np.isfinite(out[:, 0])).tolist()
+            raise ValueError(f"the benchmark reward's reference run(s) {bad} left the state's "
+                             "range: the ground acceleration is out of range")  # fmt: skip
+        return out
 
     def peaks(self, ag: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """The isolated and the hinged reference peaks (VP, DB, F) [N, m, N] on ``ag``."""
-        n = ag.size - 1
-        caps = self._caps.get(n)
-        if caps is None:  # the last length only
-            caps = (np.tile(self.cap_iso, (n, 1)), np.tile(self.cap_hinged, (n, 1)))
-            self._caps = {n: caps}
-        iso = self._run(ag, caps[0])
-        hinged = self._run(ag, caps[1]) if self.device is not None else (0.0, 0.0, 0.0)
-        return iso, hinged
+        if self.device is None:
+            iso = self.run([ag], self.cap_iso[None])[0]
+            return tuple(iso), (0.0, 0.0, 0.0)
+        out = self.run([ag, ag], np.stack([self.cap_iso, self.cap_hinged]))
+        return tuple(out[0]), tuple(out[1])
 
     def inverse(self, ag: np.ndarray, name: str = "") -> np.ndarray:
         """``[1 / VP_iso, 1 / DB_iso, 1 / F_hinged]`` of the episode ``ag`` (0 for a zero
         reference), cached by ``ag``; raises ``ValueError`` for a zero hinged force (see the
         module doc)."""
-        key = (ag.size, ag.tobytes())
-        hit = self._cache.get(key)
-        if hit is not None:
+        return self.inverse_many([ag], [name])[0]
+
+    def inverse_many(self, ags: list[np.ndarray], names: list[str]) -> list[np.ndarray]:
+        """:meth:`inverse` of several episodes, the uncached ones in one compiled call."""
+        keys = [(a.size, a.tobytes()) for a in ags]
+        todo = {}
+        for j, key in enumerate(keys):
+            if key not in self._cache and key not in todo:
+                todo[key] = j
+        if todo:
+            js = list(todo.values())
+            two = self.device is not None
+            runs = [ags[j] for j in js for _ in range(1 + two)]
+            caps = np.array([c for _ in js for c in ((self.cap_iso, self.cap_hinged) if two
+                                                      else (self.cap_iso,))])  # fmt: skip
+            out = self.run(runs, caps).reshape(len(js), 1 + two, 3)
+            for (key, j), pk in zip(todo.items(), out, strict=True):
+                vp, db, fh = pk[0, 0], pk[0, 1], (pk[1, 2] if two else 0.0)
+                if two and fh == 0.0 and self.dev_capacity > 0.0 and (vp > 0 or db > 0):
+                    raise ValueError(
+                        f"the hinged reference's peak device force F_hinged is 0 on record "
+                        f"{names[j]!r} while the bridge moves: the benchmark reward's force term "
+                        "would be infinite"
+                    )
+                self._cache[key] = np.array([1.0 / r if r > 0.0 else 0.0 for r in (vp, db, fh)])
+        res = []
+        for key in keys:
             self._cache.move_to_end(key)
-            return hit
-        (vp, db, _), (_, _, fh) = self.peaks(ag)
-        if self.device is not None and fh == 0.0 and self.dev_capacity > 0.0 and (vp > 0 or db > 0):
-            raise ValueError(
-                f"the hinged reference's peak device force F_hinged is 0 on record {name!r} while "
-                "the bridge moves: the benchmark reward's force term would be infinite"
-            )
-        inv = np.array([1.0 / r if r > 0.0 else 0.0 for r in (vp, db, fh)])
-        self._cache[key] = inv
-        if len(self._cache) > CACHE_SIZE:
+            res.append(self._cache[key])
+        while len(self._cache) > CACHE_SIZE:
             self._cache.popitem(last=False)
-        return inv
+        return res

@@ -292,13 +292,25 @@ class EnvCore:
         ag = np.ascontiguousarray(gm.sample(np.arange(n_steps + 1) * c.dt))
         return Episode(gm, record_seed, ag, n_ctrl)
 
-    def start_peaks(self, episode: Episode, peak: np.ndarray) -> None:
+    def start_peaks(self, episode: Episode, peak: np.ndarray,
+                    inverse: np.ndarray | None = None) -> None:  # fmt: skip
         """Zero the running peaks ``peak`` of a new episode; under the benchmark reward put the
-        inverse references of the episode (``References.inverse``) into their slots."""
+        inverse references of the episode (``inverse``, from :meth:`reference_inverses`, or
+        computed now) into their slots."""
         peak[:] = 0.0
         if self.references is not None:
+            if inverse is None:
+                inverse = self.references.inverse(episode.ag, episode.ground_motion.name)
             i = self._i_ref
-            peak[i : i + 3] = self.references.inverse(episode.ag, episode.ground_motion.name)
+            peak[i : i + 3] = inverse
+
+    def reference_inverses(self, episodes: list[Episode]) -> list[np.ndarray | None]:
+        """The inverse references of ``episodes`` (``References.inverse_many``: the uncached
+        ones in one compiled call; may raise), or Nones under the dense reward."""
+        if self.references is None:
+            return [None] * len(episodes)
+        return self.references.inverse_many([e.ag for e in episodes],
+                                            [e.ground_motion.name for e in episodes])  # fmt: skip
 
     def reset_info(self, episode: Episode) -> dict[str, Any]:
         """The ``info`` of a reset."""

@@ -149,15 +149,18 @@ class VecRows:
             raise ValueError(f"seeds must have one entry per index ({len(index)}), got {seeds!r}")
         options = {} if options is None else options
         with self._one_blas_thread():
-            return [self._reset_one(i, s, options) for i, s in zip(index, seeds, strict=True)]
+            rngs = [self._streams.prepare(i, s) for i, s in zip(index, seeds, strict=True)]
+            eps = [self.core.draw_episode(rng, options, 8 * self.num_envs) for rng in rngs]
+            # every reference run of these resets in one compiled call, before any row
+            # changes (it may raise)
+            inverses = self.core.reference_inverses(eps)
+            return [self._reset_one(*args) for args in zip(index, rngs, eps, inverses, strict=True)]
 
-    def _reset_one(self, i: int, seed: int | None, options: dict[str, Any]) -> dict[str, Any]:
-        rng = self._streams.prepare(i, seed)
+    def _reset_one(self, i: int, rng: np.random.Generator, ep: Any, inverse: Any) -> dict[str, Any]:
         core = self.core
-        ep = core.draw_episode(rng, options, 8 * self.num_envs)  # one ag column for every row
         st = self._st
         peak = np.zeros(st.peak.shape[1])
-        core.start_peaks(ep, peak)  # before the row changes (it may raise)
+        core.start_peaks(ep, peak, inverse)
         n = ep.ag.size
         if st.ag.shape[1] < n:
             width = max(n, st.ag.shape[1] * 5 // 4)
