@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,6 +41,7 @@ from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN, STANDARD_GRAVITY
 from ._bridge_arg import build_model  # noqa: F401  (re-exported)
+from ._sources import MotionMix, build_source, build_suite  # noqa: F401  (re-exported)
 
 CONTROLS = ("abutment", "friction", "both")
 OBSERVATIONS = ("full", "sensors")
@@ -49,7 +49,6 @@ SLIDING_SCALE = 0.6  # [m] bearing sliding and deck displacement (the displaceme
 VELOCITY_SCALE = 1.0  # [m/s] bearing sliding and deck velocity
 PIER_DISP_SCALE = 0.02  # [m] pier-top displacement
 PIER_VEL_SCALE = 0.2  # [m/s] pier-top velocity
-_FEMA = {"fema-farfield": "farfield", "fema-nearfield": "nearfield"}
 _OPTIONS = frozenset({"ground_motion", "pga_g"})
 
 
@@ -91,38 +90,6 @@ def _collect_warnings(func, *args) -> list[str]:
         warnings.simplefilter("always")
         func(*args)
     return [str(w.message) for w in caught]
-
-
-def build_suite(source: Any):
-    """The ground-motion suite of ``ground_motions`` (None for the synthetic generator)."""
-    from ..motion.suites import GroundMotionSuite, load_fema_p695, load_folder
-
-    if isinstance(source, str) and source == "synthetic":
-        return None
-    if isinstance(source, str) and source in _FEMA:
-        return load_fema_p695(_FEMA[source])
-    if isinstance(source, GroundMotionSuite):
-        return source
-    if isinstance(source, GroundMotion):
-        return GroundMotionSuite((source,), source.name)
-    if isinstance(source, (str, Path)):
-        path = Path(source)
-        if path.is_dir():
-            return load_folder(path)
-        if path.is_file():
-            from ..motion.records import load_record
-
-            return GroundMotionSuite((load_record(path),), path.stem)
-        raise ValueError(
-            f"ground_motions={source!r} is neither 'synthetic', one of {sorted(_FEMA)}, "
-            "nor an existing path"
-        )
-    if isinstance(source, (list, tuple)):
-        return GroundMotionSuite(tuple(source), "custom")
-    raise TypeError(
-        "ground_motions must be a str, a GroundMotion, a list or a GroundMotionSuite, "
-        f"got {source!r}"
-    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -300,7 +267,8 @@ def pick_motion(rng: np.random.Generator, options: dict[str, Any], suite,
                 pga_range: tuple[float, float] | None, syn_duration: float,
                 syn_site: str) -> tuple[GroundMotion, int | None]:  # fmt: skip
     """The episode's ground motion (and the synthetic record seed), drawn with ``rng``:
-    the PGA first, then the record (or the synthetic record seed)."""
+    the PGA first, then (from a ``MotionMix``) the source, then the record (or the synthetic
+    record seed)."""
     chosen = options.get("ground_motion")
     if "pga_g" in options:
         pga = options["pga_g"]
@@ -308,8 +276,13 @@ def pick_motion(rng: np.random.Generator, options: dict[str, Any], suite,
             pga = _nonneg("options['pga_g']", pga, positive=True)
     else:
         pga = None if pga_range is None else float(rng.uniform(*pga_range))
-    record_seed = None
+    # under a mix a record of a suite reports seed -1, not None: the reset info keeps one
+    # type, so vector envs can batch it (an int array) whichever source each sub-env drew
+    mixed = isinstance(suite, MotionMix)
+    record_seed = -1 if mixed else None
     if chosen is None:
+        if mixed:  # the episode's source first, then its record
+            suite = suite.sources[suite.choose(rng)]
         if suite is None:
             from ..motion.synthetic import kanai_tajimi
 

@@ -50,7 +50,7 @@ from ._config import (
     _nonneg,
     _range,
     build_model,
-    build_suite,
+    build_source,
     check_options,
     control_map,
     episode_steps,
@@ -97,7 +97,7 @@ class EnvConfig:
     displacement_capacity: float  # [m]
     termination_penalty: float
     model: StructuralModel
-    suite: Any  # GroundMotionSuite, or None for the synthetic generator
+    suite: Any  # GroundMotionSuite, None for the synthetic generator, or a MotionMix
     weight: float  # total bearing normal load W [N]
     controls: ControlMap
     program: ObservationProgram
@@ -184,7 +184,7 @@ class EnvConfig:
             displacement_capacity=_nonneg("displacement_capacity", displacement_capacity,
                                           positive=True, allow_inf=True),
             termination_penalty=_nonneg("termination_penalty", termination_penalty),
-            model=model, suite=build_suite(ground_motions), weight=float(w_total),
+            model=model, suite=build_source(ground_motions), weight=float(w_total),
             controls=controls, program=program,
         )  # fmt: skip
 
