@@ -3,20 +3,28 @@ the training/validation record split and a loader that turns a saved run into a 
 
 * :data:`ALGOS` maps the zoo's algorithm names to SB3 classes.
 * :func:`load_hyperparams` reads ``agents/hyperparams/{algo}.yml`` (keyed by env id, with the
-  rl-baselines3-zoo keys) and :func:`make_model` builds the model from such a dict.
-* :func:`farfield_split` is the one train/validation split of the FEMA P695 far-field set.
+  rl-baselines3-zoo keys; or any such file) and :func:`make_model` builds the model from such
+  a dict.
+* :func:`farfield_split` is the one train/validation split of the FEMA P695 far-field set
+  (``fpb_env.motion.suites.farfield_split``, re-exported; the env sources
+  ``"farfield-train"`` and ``"farfield-val"`` are its two sides).
   The test records (the paper's El Centro, Kobe and Mexico City records and the FEMA P695
   near-field set) appear nowhere in this module: never train or tune on them.
-* :class:`MixedGroundMotions` mixes training motions (the env takes one ``ground_motions``
-  source): each episode is a far-field training record with probability ``p_suite``, otherwise
-  the env's own synthetic record; the PGA is drawn from the env's ``pga_range_g`` either way.
+* :class:`MixedGroundMotions` mixes training motions as a wrapper: each episode is a far-field
+  training record with probability ``p_suite``, otherwise the env's own motion; the PGA is
+  drawn from the env's ``pga_range_g`` either way. Superseded by the env's own mixed source,
+  ``ground_motions={"mix": ["farfield-train", "synthetic"], "p": [p, 1 - p]}`` (which also runs
+  in the native vector env); kept so that the v0 configurations and models reproduce.
 * :class:`RecordSchedule` plays a fixed list of (record, PGA) episodes in order, so that every
   evaluation of the ``EvalCallback`` sees exactly the same validation episodes.
-* :class:`EpisodePeaks` flattens ``info["peaks"]`` at the last step into scalar keys for
-  ``Monitor(info_keywords=PEAK_KEYS)`` (Monitor reads info only at the episode end, where the
-  per-step keys such as ``pier_shear_kN`` hold just the last step's value).
-* :func:`load_policy` returns an :class:`RLPolicy`: SB3's ``predict`` on raw env observations,
-  with the run's saved ``VecNormalize`` observation statistics applied (never updated).
+* :class:`EpisodePeaks` (a gym wrapper) and :class:`VecEpisodePeaks` (over a ``VecEnv``, e.g.
+  the native vector env's SB3 adapter) flatten ``info["peaks"]`` at the last step into the
+  scalar keys :data:`PEAK_KEYS` for ``Monitor`` / ``VecMonitor(info_keywords=PEAK_KEYS)``
+  (they read info only at the episode end, where the per-step keys such as ``pier_shear_kN``
+  hold just the last step's value).
+* :func:`load_policy` returns an :class:`RLPolicy` (both from :mod:`agents.policy`): SB3's
+  ``predict`` on raw env observations, with the run's saved ``VecNormalize`` observation
+  statistics applied (never updated) and its frames stacked.
 
 Units as in the env: peaks in kN and cm (suffix in the key), PGA in g.
 """
@@ -24,8 +32,6 @@ Units as in the env: peaks in kN and cm (suffix in the key), PGA in g.
 from __future__ import annotations
 
 import ast
-import json
-import pickle
 import re
 from collections.abc import Sequence
 from pathlib import Path
@@ -34,18 +40,22 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import yaml
-from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 import fpb_env  # noqa: F401  (registers the env ids)
+from agents.policy import ALGOS, RLPolicy, load_policy  # noqa: F401  (re-exported)
 from fpb_env.motion.ground_motion import GroundMotion
-from fpb_env.motion.suites import GroundMotionSuite, load_fema_p695
+from fpb_env.motion.suites import (  # noqa: F401  (farfield_split and its constants re-exported)
+    FARFIELD_SPLITS,
+    SPLIT_FRACTION,
+    SPLIT_SEED,
+    GroundMotionSuite,
+    farfield_split,
+)
 
-ALGOS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 HYPERPARAMS_DIR = Path(__file__).resolve().parent / "hyperparams"
-SPLIT_FRACTION = 0.75  # [-] share of far-field recordings (events) used for training
-SPLIT_SEED = 2026  # fixed: the one train/validation split of the far-field set
 VAL_PGA_G = (0.3, 0.6)  # [g] each validation record is played at these PGAs
 PEAK_KEYS = ("peak_VP_kN", "peak_DB_cm", "peak_S_cm", "peak_FD_kN", "peak_AR_kN", "terminated")
 # zoo keys that configure the run, not the algorithm's constructor
@@ -55,13 +65,26 @@ RUN_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "env_w
 
 # --- hyperparameters ------------------------------------------------------------------------
 def load_hyperparams(algo: str, env_id: str, folder: str | Path | None = None) -> dict[str, Any]:
-    """The hyperparameters of ``algo`` for ``env_id`` from ``{folder}/{algo}.yml`` (a copy).
+    """The hyperparameters of ``algo`` for ``env_id`` (a copy).
 
+    Parameters
+    ----------
+    algo : str
+        A key of :data:`ALGOS`.
+    env_id : str
+        The env id (the YAML key).
+    folder : str or Path, optional
+        A folder of ``{algo}.yml`` files (default :data:`HYPERPARAMS_DIR`), or one YAML file
+        (as the zoo's ``--conf-file``, e.g. ``agents/hyperparams/ppo_fs.yml``).
+
+    Notes
+    -----
     Keys follow rl-baselines3-zoo; ``policy_kwargs`` stays a string until :func:`make_model`.
     """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {algo!r}")
-    path = Path(folder or HYPERPARAMS_DIR) / f"{algo}.yml"
+    base = Path(folder or HYPERPARAMS_DIR)
+    path = base if base.suffix in (".yml", ".yaml") else base / f"{algo}.yml"
     with open(path) as fh:
         table = yaml.safe_load(fh) or {}
     if env_id not in table:
@@ -115,32 +138,12 @@ def make_model(algo: str, env, hyperparams: dict[str, Any], seed: int | None = N
 
 
 # --- record split and wrappers --------------------------------------------------------------
-def farfield_split(
-    fraction: float = SPLIT_FRACTION, seed: int = SPLIT_SEED
-) -> tuple[GroundMotionSuite, GroundMotionSuite]:
-    """(train, validation) suites of the FEMA P695 far-field set, split by recording.
-
-    ``GroundMotionSuite.split`` is applied to the component-``a`` suite (one entry per
-    recording) with ``np.random.default_rng(seed)``; both horizontal components of a
-    recording then go to the same side, since the two components of one station and event are
-    strongly correlated (splitting them would leak validation motions into training).
-    """
-    full = load_fema_p695("farfield")
-    train_a, _ = load_fema_p695("farfield", ("a",)).split(fraction, np.random.default_rng(seed))
-    ids = {r.metadata["record_id"] for r in train_a}
-    train = tuple(r for r in full if r.metadata["record_id"] in ids)
-    val = tuple(r for r in full if r.metadata["record_id"] not in ids)
-    return (GroundMotionSuite(train, "fema_p695_farfield/train"),
-            GroundMotionSuite(val, "fema_p695_farfield/val"))  # fmt: skip
-
-
 def _suite(source: GroundMotionSuite | str) -> GroundMotionSuite:
     if isinstance(source, GroundMotionSuite):
         return source
-    parts = {"farfield-train": 0, "farfield-val": 1}
-    if source not in parts:
-        raise ValueError(f"suite must be a GroundMotionSuite or one of {sorted(parts)}")
-    return farfield_split()[parts[source]]
+    if source not in FARFIELD_SPLITS:
+        raise ValueError(f"suite must be a GroundMotionSuite or one of {sorted(FARFIELD_SPLITS)}, got {source!r}")
+    return farfield_split()[FARFIELD_SPLITS[source]]
 
 
 class MixedGroundMotions(gym.Wrapper):
@@ -148,7 +151,10 @@ class MixedGroundMotions(gym.Wrapper):
     (synthetic) motion; the PGA is drawn from the env's ``pga_range_g`` in both cases.
 
     The choice uses the wrapper's generator, seeded by ``reset(seed=...)``; an explicit
-    ``options["ground_motion"]`` is passed through unchanged.
+    ``options["ground_motion"]`` is passed through unchanged. Superseded by the env's mixed
+    source ``ground_motions={"mix": [suite, "synthetic"], "p": [p_suite, 1 - p_suite]}`` (the
+    same distribution, drawn with the env's ``np_random``, so a different stream); kept, with
+    its stream, for the v0 configurations and models.
     """
 
     def __init__(self, env: gym.Env, suite: GroundMotionSuite | str = "farfield-train",
@@ -197,6 +203,19 @@ def validation_schedule(pgas: Sequence[float] = VAL_PGA_G) -> list[tuple[GroundM
     return [(gm, float(p)) for p in pgas for gm in farfield_split()[1]]
 
 
+def peak_summary(peaks: dict[str, float], terminated: bool) -> dict[str, Any]:
+    """The scalar :data:`PEAK_KEYS` of an episode's ``info["peaks"]`` (max over piers; NaN for
+    what the peaks lack, e.g. an episode cut by the time-limit cap; FD 0 without a device)."""
+
+    def top(prefix: str) -> float:
+        vals = [v for k, v in peaks.items() if re.fullmatch(prefix + r"\d+", k)]
+        return max(vals) if vals else float("nan")
+
+    return {"peak_VP_kN": top("VP"), "peak_DB_cm": top("DB"), "peak_S_cm": top("S"),
+            "peak_FD_kN": peaks.get("FD", 0.0),
+            "peak_AR_kN": peaks.get("AR", float("nan")), "terminated": bool(terminated)}  # fmt: skip
+
+
 class EpisodePeaks(gym.Wrapper):
     """Adds the scalar episode peaks :data:`PEAK_KEYS` to the last step's ``info``."""
 
@@ -204,16 +223,26 @@ class EpisodePeaks(gym.Wrapper):
         """Step; at the episode end add ``peak_*`` (max over piers) and ``terminated``."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         if terminated or truncated:
-            pk = info.get("peaks", {})
-
-            def top(prefix: str) -> float:
-                vals = [v for k, v in pk.items() if re.fullmatch(prefix + r"\d+", k)]
-                return max(vals) if vals else float("nan")
-
-            info.update(peak_VP_kN=top("VP"), peak_DB_cm=top("DB"), peak_S_cm=top("S"),
-                        peak_FD_kN=pk.get("FD", 0.0), peak_AR_kN=pk.get("AR", float("nan")),
-                        terminated=bool(terminated))  # fmt: skip
+            info.update(peak_summary(info.get("peaks", {}), terminated))
         return obs, reward, terminated, truncated, info
+
+
+class VecEpisodePeaks(VecEnvWrapper):
+    """:class:`EpisodePeaks` over an SB3 ``VecEnv``: adds :data:`PEAK_KEYS` to the info of every
+    sub-env whose episode ended (``terminated`` is ``not info["TimeLimit.truncated"]``), so that
+    a ``VecMonitor(info_keywords=PEAK_KEYS)`` on top logs them."""
+
+    def reset(self):
+        """Reset the wrapped ``VecEnv``."""
+        return self.venv.reset()
+
+    def step_wait(self):
+        """Step; complete the infos of the sub-envs that ended."""
+        obs, rewards, dones, infos = self.venv.step_wait()
+        for i in np.flatnonzero(dones).tolist():
+            info = infos[i]
+            info.update(peak_summary(info.get("peaks", {}), not info.get("TimeLimit.truncated", False)))
+        return obs, rewards, dones, infos
 
 
 def parse_wrappers(spec: Any) -> list[tuple[str, dict[str, Any]]]:
@@ -250,99 +279,6 @@ def make_env(env_id: str, wrappers: Sequence[tuple[str, dict[str, Any]]] = (),
     for path, kw in wrappers:
         env = _resolve(path)(env, **kw)
     return EpisodePeaks(env)
-
-
-# --- trained policies -----------------------------------------------------------------------
-class RLPolicy:
-    """A trained SB3 model as a controller on raw env observations.
-
-    ``predict`` normalises observations with the saved ``VecNormalize`` statistics (if any; a
-    copy, never updated) and calls the model's ``predict``, which accepts single ``(n_obs,)``
-    and batched ``(n_envs, n_obs)`` observations and returns actions in the env's action
-    space (clipped or unscaled by SB3).
-    """
-
-    def __init__(self, model: BaseAlgorithm, vecnormalize: Any | None = None,
-                 path: str | None = None) -> None:  # fmt: skip
-        self.model, self.vecnormalize, self.path = model, vecnormalize, path
-        self.observation_space = model.observation_space
-        self.action_space = model.action_space
-
-    def normalize(self, observation: np.ndarray) -> np.ndarray:
-        """The observation as the model saw it in training (float32)."""
-        obs = np.asarray(observation, dtype=np.float32)
-        vn = self.vecnormalize
-        if vn is None or not vn.norm_obs:
-            return obs
-        rms = vn.obs_rms
-        out = (obs - rms.mean) / np.sqrt(rms.var + vn.epsilon)
-        return np.clip(out, -vn.clip_obs, vn.clip_obs).astype(np.float32)
-
-    def predict(self, observation: np.ndarray, state: Any = None,
-                episode_start: np.ndarray | None = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
-        """SB3's ``PolicyPredictor.predict``: ``(action, state)``."""
-        return self.model.predict(self.normalize(observation), state=state,
-                                  episode_start=episode_start,
-                                  deterministic=deterministic)  # fmt: skip
-
-    def reset(self) -> None:
-        """No internal state (MLP policies)."""
-
-    def __repr__(self) -> str:
-        return f"RLPolicy({type(self.model).__name__}, path={self.path!r})"
-
-
-def _vecnormalize_path(model_path: Path) -> Path | None:
-    cands = [model_path.parent / "vecnormalize.pkl"]
-    m = re.fullmatch(r"(.*)_(\d+)_steps", model_path.stem)
-    if m:  # CheckpointCallback: <prefix>_<N>_steps.zip beside <prefix>_vecnormalize_<N>_steps.pkl
-        cands.insert(0, model_path.parent / f"{m[1]}_vecnormalize_{m[2]}_steps.pkl")
-    return next((p for p in cands if p.is_file()), None)
-
-
-def load_policy(path: str | Path, algo: str | None = None, vecnormalize: str | Path | None = None,
-                device: str = "cpu") -> RLPolicy:  # fmt: skip
-    """Load a saved model (``model.zip``, a checkpoint, or a run folder holding ``model.zip``).
-
-    Parameters
-    ----------
-    path : str or Path
-        The model file or its folder.
-    algo : str, optional
-        Key of :data:`ALGOS`; default from ``config.json`` beside the model, else each
-        algorithm is tried.
-    vecnormalize : str or Path, optional
-        The ``VecNormalize`` pickle; default ``vecnormalize.pkl`` beside the model (or the
-        checkpoint's ``*_vecnormalize_<N>_steps.pkl``); none found: no normalisation.
-    """
-    p = Path(path)
-    if p.is_dir():
-        p = p / "model.zip"
-    if not p.is_file() and p.with_suffix(".zip").is_file():
-        p = p.with_suffix(".zip")
-    if not p.is_file():
-        raise FileNotFoundError(f"no model at {path}")
-    cfg = p.parent / "config.json"
-    if algo is None and cfg.is_file():
-        algo = json.loads(cfg.read_text()).get("algo")
-    names = [algo] if algo else list(ALGOS)
-    model = None
-    for name in names:
-        try:
-            model = ALGOS[name].load(p, device=device)
-            break
-        except Exception:  # noqa: BLE001  (wrong class for this file: try the next)
-            if algo:
-                raise
-    if model is None:
-        raise ValueError(f"{p} is not a model of any of {sorted(ALGOS)}")
-    vn_path = Path(vecnormalize) if vecnormalize is not None else _vecnormalize_path(p)
-    vn = None
-    if vn_path is not None:
-        with open(vn_path, "rb") as fh:
-            vn = pickle.load(fh)
-    return RLPolicy(model, vn, str(p))
 
 
 def parse_kv(items: Sequence[str] | None) -> dict[str, Any]:

@@ -30,3 +30,40 @@ fpb_env/FPBBridgeFriction-v0:
 
 fpb_env/FPBBridgeCombined-v0:
   <<: *ppo_default
+
+# v1 (reward="benchmark", observe_peaks, actuator_tau 0.02 s): the undiscounted return is minus
+# the evaluation score, so gamma is (nearly) 1. Trained through the native vector env (the
+# default of `fpb-env train` for fpb_env ids); the zoo (`python -m rl_zoo3.train ... --gym-packages
+# fpb_env --conf-file agents/hyperparams/ppo.yml`) reads the same keys. Training motions: the
+# mixed source, half far-field training records, half synthetic (each episode draws one; the
+# PGA from the env's pga_range_g for both); the far-field validation split is for EvalCallback.
+# A starting point, not tuned.
+fpb_env/FPBBridge-v1: &ppo_v1
+  n_timesteps: !!float 5e6
+  policy: MlpPolicy
+  n_envs: 64
+  # observations only: the v1 rewards are small increments summing to -score (order 1)
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256                 # 64 x 256 = 16384 steps per rollout
+  batch_size: 2048
+  n_epochs: 10
+  gamma: 0.999                 # the return identity needs gamma = 1; 0.999 keeps GAE stable
+  gae_lambda: 0.95
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  # log_std_init -2: action std 0.14, small next to the [-1, 1] range (a constant level is a
+  # strong baseline, so exploration should stay near the mean action)
+  policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_kwargs:
+    ground_motions:
+      mix: [farfield-train, synthetic]
+      p: [0.5, 0.5]
+
+fpb_env/FPBBridgeFriction-v1:
+  <<: *ppo_v1
+
+fpb_env/FPBBridgeCombined-v1:
+  <<: *ppo_v1

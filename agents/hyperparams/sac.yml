@@ -18,3 +18,33 @@ fpb_env/FPBBridge-v0:
     - agents.rl.MixedGroundMotions:
         suite: farfield-train
         p_suite: 0.4
+
+# v1 (benchmark reward: the undiscounted return is minus the score), native vector env of 16
+# sub-envs; motions as in ppo.yml's v1 entry. A starting point, not tuned.
+fpb_env/FPBBridge-v1: &sac_v1
+  n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  n_envs: 16
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  learning_rate: !!float 3e-4
+  buffer_size: 500000
+  learning_starts: 10000
+  batch_size: 256
+  tau: 0.005
+  gamma: 0.999
+  train_freq: 1                # every vector step: 16 transitions
+  gradient_steps: 2            # <= n_envs / 8 updates per vector step
+  ent_coef: auto
+  # gSDE with a small initial std: low, state-dependent exploration
+  use_sde: True
+  policy_kwargs: "dict(log_std_init=-3, net_arch=[64, 64])"
+  env_kwargs:
+    ground_motions:
+      mix: [farfield-train, synthetic]
+      p: [0.5, 0.5]
+
+fpb_env/FPBBridgeFriction-v1:
+  <<: *sac_v1
+
+fpb_env/FPBBridgeCombined-v1:
+  <<: *sac_v1

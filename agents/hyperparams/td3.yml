@@ -18,3 +18,31 @@ fpb_env/FPBBridge-v0:
     - agents.rl.MixedGroundMotions:
         suite: farfield-train
         p_suite: 0.4
+
+# v1 (benchmark reward: the undiscounted return is minus the score), native vector env of 16
+# sub-envs; motions as in ppo.yml's v1 entry. A starting point, not tuned.
+fpb_env/FPBBridge-v1: &td3_v1
+  n_timesteps: !!float 2e6
+  policy: MlpPolicy
+  n_envs: 16
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  noise_type: normal
+  noise_std: 0.05              # low exploration (action range [-1, 1])
+  learning_rate: !!float 1e-3
+  buffer_size: 500000
+  learning_starts: 10000
+  batch_size: 256
+  gamma: 0.999
+  train_freq: 1                # every vector step: 16 transitions
+  gradient_steps: 2            # <= n_envs / 8 updates per vector step
+  policy_kwargs: "dict(net_arch=[64, 64])"
+  env_kwargs:
+    ground_motions:
+      mix: [farfield-train, synthetic]
+      p: [0.5, 0.5]
+
+fpb_env/FPBBridgeFriction-v1:
+  <<: *td3_v1
+
+fpb_env/FPBBridgeCombined-v1:
+  <<: *td3_v1
