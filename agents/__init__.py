@@ -7,9 +7,11 @@
   modulated homogeneous friction, displacement trigger, bang-bang bearing friction);
 * :mod:`agents.evaluation` -- runs through the env on fixed records, grid-search tuning;
 * :mod:`agents.compare` -- the ``fpb-env compare`` command (runs, goals, report, figures);
-* :mod:`agents.rl` and :mod:`agents.train` -- RL models and the ``fpb-env train`` command.
+* :mod:`agents.rl`, :mod:`agents.policy` and :mod:`agents.train` -- RL models, loading them
+  as controllers (ours and rl-baselines3-zoo's run folders), and the ``fpb-env train`` command.
 
-torch and stable-baselines3 are imported only by the RL modules (``rl``, ``train``).
+torch and stable-baselines3 are imported only by the RL modules (``rl``, ``policy``, ``train``,
+``_runs``).
 """
 
 from __future__ import annotations
