@@ -142,6 +142,15 @@ def check_fresh_dir(run: Path, option: str = "--run-dir") -> None:
     raise UsageError(f"{option} {str(run)!r} is not empty and holds no run: pass an empty or new folder")
 
 
+def discard(run: Path) -> None:
+    """Remove a new run folder whose setup failed (it was absent or empty before this run, as
+    :func:`check_fresh_dir` and :func:`run_folder` ensure): what it holds is this run's only."""
+    import shutil
+
+    if run.is_dir() and read_config(run) is None and latest_checkpoint(run) is None:
+        shutil.rmtree(run, ignore_errors=True)
+
+
 def differences(saved: dict[str, Any], now: dict[str, Any], skip: tuple[str, ...] = ()) -> list[str]:
     """Keys whose values differ between two JSON-like dicts (compared as JSON)."""
     a, b = (json.loads(json.dumps(d, default=str)) for d in (saved, now))

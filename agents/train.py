@@ -248,58 +248,64 @@ def train(args: argparse.Namespace, argv: list[str] | None = None) -> Path:
     session = len(saved.get("sessions", [])) + 1 if saved else 1
     seed = args.seed + start  # a resumed run draws new episodes, not the first session's again
 
-    env = build_vec_env(mode, args.env, n_envs, seed, env_kwargs, wrappers,
-                        out / "monitor" / f"train_{session}.monitor.csv")  # fmt: skip
-    norm = normalize_kwargs(hp.get("normalize", False), float(hp.get("gamma", 0.99)))
-    if norm is not None:
-        if ck is not None:
-            if ck.vecnormalize is None:
-                raise UsageError(f"--resume: {ck.model} has no VecNormalize statistics beside it")
-            env = VecNormalize.load(str(ck.vecnormalize), env)
-            env.training = True
-        else:
-            env = VecNormalize(env, **norm)
-    if frame_stack > 1:
-        env = VecFrameStack(env, frame_stack)
-
-    callbacks: list[BaseCallback] = []
-    schedule = rl.validation_schedule(args.val_pga)
-    n_eval = len(schedule) if args.eval_episodes <= 0 else args.eval_episodes
-    if args.eval_freq > 0:
-        eval_kwargs = {k: v for k, v in env_kwargs.items() if k != "ground_motions"}
-        eval_env = build_vec_env("dummy", args.env, 1, args.seed + 10_000, eval_kwargs,
-                                 [("agents.rl.RecordSchedule", {"episodes": schedule})])  # fmt: skip
+    try:  # a new run that fails before it starts leaves no folder behind (it would block a rerun)
+        env = build_vec_env(mode, args.env, n_envs, seed, env_kwargs, wrappers,
+                            out / "monitor" / f"train_{session}.monitor.csv")  # fmt: skip
+        norm = normalize_kwargs(hp.get("normalize", False), float(hp.get("gamma", 0.99)))
         if norm is not None:
-            eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
-                                    **{k: v for k, v in norm.items() if k != "norm_reward"})  # fmt: skip
-        if frame_stack > 1:
-            eval_env = VecFrameStack(eval_env, frame_stack)
-        evaluation = ScheduledEval(
-            eval_env, n_eval_episodes=n_eval, eval_freq=max(args.eval_freq // n_envs, 1),
-            best_model_save_path=str(out / "best_model"), log_path=str(out / "eval"),
-            deterministic=True, callback_on_new_best=SaveVecNormalize(out / "best_model"),
-            verbose=args.verbose)  # fmt: skip
-        if ck is not None:
-            evaluation.continue_log()
-        callbacks.append(evaluation)
-    if args.save_freq > 0:
-        callbacks.append(CheckpointCallback(max(args.save_freq // n_envs, 1), str(out / _runs.CHECKPOINTS),
-                                            name_prefix=_runs.PREFIX, save_vecnormalize=True,
-                                            save_replay_buffer=True))  # fmt: skip
-
-    if ck is None:
-        model = rl.make_model(args.algo, env, hp, seed=seed, device=args.device,
-                              tensorboard_log=args.tensorboard_log, verbose=args.verbose)  # fmt: skip
-    else:
-        model = algo_class(args.algo).load(ck.model, env=env, device=args.device,
-                                           tensorboard_log=args.tensorboard_log, verbose=args.verbose)  # fmt: skip
-        model.set_random_seed(seed)
-        if hasattr(model, "replay_buffer"):
-            if ck.replay_buffer is not None:
-                model.load_replay_buffer(ck.replay_buffer)
+            if ck is not None:
+                if ck.vecnormalize is None:
+                    raise UsageError(f"--resume: {ck.model} has no VecNormalize statistics beside it")
+                env = VecNormalize.load(str(ck.vecnormalize), env)
+                env.training = True
             else:
-                print(f"warning: no replay buffer beside {ck.model}: continuing with an empty one",
-                      file=sys.stderr)  # fmt: skip
+                env = VecNormalize(env, **norm)
+        if frame_stack > 1:
+            env = VecFrameStack(env, frame_stack)
+
+        callbacks: list[BaseCallback] = []
+        schedule = rl.validation_schedule(args.val_pga)
+        n_eval = len(schedule) if args.eval_episodes <= 0 else args.eval_episodes
+        if args.eval_freq > 0:
+            eval_kwargs = {k: v for k, v in env_kwargs.items() if k != "ground_motions"}
+            eval_env = build_vec_env("dummy", args.env, 1, args.seed + 10_000, eval_kwargs,
+                                     [("agents.rl.RecordSchedule", {"episodes": schedule})])  # fmt: skip
+            if norm is not None:
+                eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
+                                        **{k: v for k, v in norm.items() if k != "norm_reward"})  # fmt: skip
+            if frame_stack > 1:
+                eval_env = VecFrameStack(eval_env, frame_stack)
+            evaluation = ScheduledEval(
+                eval_env, n_eval_episodes=n_eval, eval_freq=max(args.eval_freq // n_envs, 1),
+                best_model_save_path=str(out / "best_model"), log_path=str(out / "eval"),
+                deterministic=True, callback_on_new_best=SaveVecNormalize(out / "best_model"),
+                verbose=args.verbose)  # fmt: skip
+            if ck is not None:
+                evaluation.continue_log()
+            callbacks.append(evaluation)
+        if args.save_freq > 0:
+            callbacks.append(CheckpointCallback(max(args.save_freq // n_envs, 1), str(out / _runs.CHECKPOINTS),
+                                                name_prefix=_runs.PREFIX, save_vecnormalize=True,
+                                                save_replay_buffer=True))  # fmt: skip
+
+        if ck is None:
+            model = rl.make_model(args.algo, env, hp, seed=seed, device=args.device,
+                                  tensorboard_log=args.tensorboard_log, verbose=args.verbose)  # fmt: skip
+        else:
+            model = algo_class(args.algo).load(ck.model, env=env, device=args.device,
+                                               tensorboard_log=args.tensorboard_log, verbose=args.verbose)  # fmt: skip
+            model.set_random_seed(seed)
+            if hasattr(model, "replay_buffer"):
+                if ck.replay_buffer is not None:
+                    model.load_replay_buffer(ck.replay_buffer)
+                else:
+                    print(f"warning: no replay buffer beside {ck.model}: continuing with an empty one",
+                          file=sys.stderr)  # fmt: skip
+    except BaseException:
+        if ck is None:
+            _runs.discard(out)
+        raise
+
     command = [sys.executable, *sys.argv] if argv is None else ["fpb-env", "train", *argv]
     config = saved or {
         "command": command, "algo": args.algo, "env": args.env, "seed": args.seed,

@@ -178,3 +178,11 @@ def test_vec_env_defaults_and_the_mixed_wrapper():
     ns = train_cmd.parse_args(["--algo", "ppo", "--env", "CartPole-v1", "--vec-env", "native"])
     with pytest.raises(UsageError, match="--vec-env native needs an fpb_env id"):
         vec_env_mode(ns, [])
+
+
+def test_a_run_that_fails_to_start_leaves_no_folder(tmp_path):
+    run = tmp_path / "bad"
+    with pytest.raises(TypeError, match="learning_starts"):  # not a PPO argument
+        main([*PPO, "learning_starts:3", "-n", "64", "--run-dir", str(run)])
+    assert not run.exists()
+    assert main([*PPO, "-n", "64", "--run-dir", str(run)]) == 0  # so the same command can be rerun
