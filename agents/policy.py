@@ -63,7 +63,7 @@ class RLPolicy:
         self.model, self.vecnormalize, self.path = model, vecnormalize, path
         k = int(frame_stack)
         space = model.observation_space
-        if k < 1 or space.shape is None or len(space.shape) != 1 or space.shape[0] % k:
+        if k < 1 or (k > 1 and (space.shape is None or len(space.shape) != 1 or space.shape[0] % k)):
             raise ValueError(f"frame_stack={frame_stack!r} does not divide the model's observation "
                              f"shape {space.shape}")  # fmt: skip
         self.frame_stack = k
