@@ -56,11 +56,15 @@ class RLPolicy:
         Where the model was loaded from (for ``repr``).
     frame_stack : int
         Number of stacked observations the model takes (1: none).
+    action_map : callable, optional
+        The run's agent-side action map (``agents.action_maps``): model output -> env action.
     """
 
     def __init__(self, model: BaseAlgorithm, vecnormalize: Any | None = None,
-                 path: str | None = None, frame_stack: int = 1) -> None:  # fmt: skip
+                 path: str | None = None, frame_stack: int = 1,
+                 action_map: Any | None = None) -> None:  # fmt: skip
         self.model, self.vecnormalize, self.path = model, vecnormalize, path
+        self.action_map = action_map
         k = int(frame_stack)
         space = model.observation_space
         if k < 1 or (k > 1 and (space.shape is None or len(space.shape) != 1 or space.shape[0] % k)):
@@ -111,8 +115,11 @@ class RLPolicy:
         obs = self.normalize(observation)
         if self.frame_stack > 1:
             obs = self.stack(obs, episode_start)
-        return self.model.predict(obs, state=state, episode_start=episode_start,
-                                  deterministic=deterministic)  # fmt: skip
+        action, state = self.model.predict(obs, state=state, episode_start=episode_start,
+                                           deterministic=deterministic)  # fmt: skip
+        if self.action_map is not None:
+            action = self.action_map(action)
+        return action, state
 
     def reset(self) -> None:
         """Start a new episode in every env (clears the frame stacks; MLP policies have no
@@ -178,14 +185,14 @@ def _locate(path: Path) -> tuple[Path, str, dict[str, Any], list[Path]]:
             c = json.loads(cfg.read_text())
             hp = c.get("hyperparams", {})
             meta = {"algo": c.get("algo"), "normalize": hp.get("normalize", False),
-                    "frame_stack": hp.get("frame_stack")}  # fmt: skip
+                    "frame_stack": hp.get("frame_stack"), "env_wrapper": hp.get("env_wrapper")}  # fmt: skip
             return p, "ours", meta, [*beside, p.parent / "vecnormalize.pkl"]
     zoo = _zoo_params(p.parent, p.stem)
     if zoo is not None:
         cfg = _read_yaml(zoo / "config.yml") if (zoo / "config.yml").is_file() else {}
         args = _read_yaml(zoo / "args.yml") if (zoo / "args.yml").is_file() else {}
         meta = {"algo": args.get("algo"), "normalize": cfg.get("normalize", False),
-                "frame_stack": cfg.get("frame_stack")}  # fmt: skip
+                "frame_stack": cfg.get("frame_stack"), "env_wrapper": cfg.get("env_wrapper")}  # fmt: skip
         return p, "zoo", meta, [*beside, zoo / "vecnormalize.pkl"]
     return p, "bare", {}, [*beside, p.parent / "vecnormalize.pkl"]
 
@@ -282,7 +289,11 @@ def load_policy(path: str | Path, algo: str | None = None, vecnormalize: str | P
         with open(vn_path, "rb") as fh:
             vn = pickle.load(fh)
     k = int(frame_stack if frame_stack is not None else meta.get("frame_stack") or 1)
-    policy = RLPolicy(model, vn, str(p), frame_stack=k)
+    from .action_maps import action_map_of  # the run's agent-side action map, if any
+    from .rl import parse_wrappers
+
+    policy = RLPolicy(model, vn, str(p), frame_stack=k,
+                      action_map=action_map_of(parse_wrappers(meta.get("env_wrapper"))))
     if vn is not None and vn.norm_obs:
         n_obs = int(np.prod(policy.observation_space.shape))
         if vn.obs_rms.mean.shape != (n_obs,):

@@ -57,6 +57,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFram
 
 import fpb_env
 from agents import _runs, rl
+from agents.action_maps import ACTION_MAPS
 from agents._runs import SaveVecNormalize, ScheduledEval, run_folder  # noqa: F401  (public names)
 from agents.policy import algo_class
 from fpb_env.commands.outputs import UsageError, check_output_dir, fail
@@ -142,8 +143,9 @@ def vec_env_mode(args: argparse.Namespace, wrappers: list) -> str:
         fpb = gym.spec(env_id).entry_point == FPB_ENTRY_POINT
     except gym.error.Error:
         fpb = False
-    if args.vec_env is None:
-        return "native" if fpb and not wrappers else "dummy"
+    if args.vec_env is None:  # action maps (agents.action_maps) also wrap the native env
+        other = [w for w, _ in wrappers if w not in ACTION_MAPS]
+        return "native" if fpb and not other else "dummy"
     if args.vec_env == "native" and not fpb:
         raise UsageError(f"--vec-env native needs an fpb_env id, got --env {args.env!r}")
     return args.vec_env
@@ -154,6 +156,8 @@ def native_kwargs(env_kwargs: dict[str, Any], wrappers: list) -> dict[str, Any]:
     env's mixed source (same distribution; the native env takes no gym wrappers)."""
     kw = dict(env_kwargs)
     for path, wkw in wrappers:
+        if path in ACTION_MAPS:  # applied over the SB3 adapter (build_vec_env)
+            continue
         if path != MIXED:
             raise UsageError(f"env_wrapper {path!r} cannot wrap the native vector env; use --vec-env dummy")
         base = kw.get("ground_motions", "synthetic")
@@ -180,6 +184,9 @@ def build_vec_env(mode: str, env_id: str, n_envs: int, seed: int, env_kwargs: di
         from fpb_env.envs.sb3_vec import make_sb3_vec_env
 
         env = make_sb3_vec_env(env_id, n_envs, seed, step_info=False, **native_kwargs(env_kwargs, wrappers))
+        for path, wkw in wrappers:
+            if path in ACTION_MAPS:
+                env = ACTION_MAPS[path].vec(env, **dict(wkw or {}))
     else:
         fns = [functools.partial(_single_env, env_id, wrappers, env_kwargs, seed, i) for i in range(n_envs)]
         env = SubprocVecEnv(fns) if mode == "subproc" else DummyVecEnv(fns)
