@@ -57,8 +57,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFram
 
 import fpb_env
 from agents import _runs, rl
-from agents.action_maps import ACTION_MAPS
 from agents._runs import SaveVecNormalize, ScheduledEval, run_folder  # noqa: F401  (public names)
+from agents.action_maps import ACTION_MAPS
 from agents.policy import algo_class
 from fpb_env.commands.outputs import UsageError, check_output_dir, fail
 
