@@ -184,13 +184,14 @@ def build_vec_env(mode: str, env_id: str, n_envs: int, seed: int, env_kwargs: di
         from fpb_env.envs.sb3_vec import make_sb3_vec_env
 
         env = make_sb3_vec_env(env_id, n_envs, seed, step_info=False, **native_kwargs(env_kwargs, wrappers))
-        for path, wkw in wrappers:
-            if path in ACTION_MAPS:
-                env = ACTION_MAPS[path].vec(env, **dict(wkw or {}))
     else:
-        fns = [functools.partial(_single_env, env_id, wrappers, env_kwargs, seed, i) for i in range(n_envs)]
+        rest = [w for w in wrappers if w[0] not in ACTION_MAPS]
+        fns = [functools.partial(_single_env, env_id, rest, env_kwargs, seed, i) for i in range(n_envs)]
         env = SubprocVecEnv(fns) if mode == "subproc" else DummyVecEnv(fns)
         env.seed(seed)
+    for path, wkw in wrappers:  # the action maps over the VecEnv in every mode (one stack)
+        if path in ACTION_MAPS:
+            env = ACTION_MAPS[path].vec(env, **dict(wkw or {}))
     if getattr(env, "spec", None) is None:  # the VecMonitor header names the env id
         env.spec = gym.spec(env_id.removeprefix("fpb_env:"))
     if monitor_file is not None:
@@ -275,8 +276,9 @@ def train(args: argparse.Namespace, argv: list[str] | None = None) -> Path:
         n_eval = len(schedule) if args.eval_episodes <= 0 else args.eval_episodes
         if args.eval_freq > 0:
             eval_kwargs = {k: v for k, v in env_kwargs.items() if k != "ground_motions"}
+            maps = [w for w in wrappers if w[0] in ACTION_MAPS]  # the same action map
             eval_env = build_vec_env("dummy", args.env, 1, args.seed + 10_000, eval_kwargs,
-                                     [("agents.rl.RecordSchedule", {"episodes": schedule})])  # fmt: skip
+                                     [("agents.rl.RecordSchedule", {"episodes": schedule}), *maps])  # fmt: skip
             if norm is not None:
                 eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
                                         **{k: v for k, v in norm.items() if k != "norm_reward"})  # fmt: skip

@@ -85,6 +85,8 @@ def test_predict_stacks_frames_as_vecframestack(run):
         raw = norm.get_original_obs()
         action, _ = policy.predict(raw, episode_start=starts)
         expected, _ = policy.model.predict(stacked, deterministic=True)
+        if policy.action_map is not None:  # the run's agent-side action map (ppo_fs.yml's v1)
+            expected = policy.action_map(expected)
         np.testing.assert_allclose(action, expected, rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(policy._frames, stacked, rtol=1e-5, atol=1e-6)
         stacked, _, starts, _ = stacked_env.step(rng.uniform(-1, 1, (n, 1)).astype(np.float32))

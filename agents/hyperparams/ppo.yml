@@ -39,31 +39,65 @@ fpb_env/FPBBridgeCombined-v0:
 # PGA from the env's pga_range_g for both); the far-field validation split is for EvalCallback.
 # A starting point, not tuned.
 fpb_env/FPBBridge-v1: &ppo_v1
-  n_timesteps: !!float 5e6
+  # The kept v1 models (models/ppo_FPBBridge-v1_seed<k>/, models/README.md). Prototype runs on
+  # this machine (issue 11 closing note): with gamma 0.999 / lambda 0.95 / log_std_init -2 the
+  # deterministic policy drifted to fluctuating levels and its validation score rose from the
+  # constant's 0.40 to 0.45-0.50; the device's peak force follows the largest level an episode
+  # reaches, so every excursion of the level costs. Hence: undiscounted Monte-Carlo advantages
+  # (gamma = lambda = 1, the return is -score), low exploration (log_std_init -4: a 4 % level
+  # ratio), a small learning rate, and the policy output on a log scale around the best
+  # constant level of the far-field training records (0.11 at control_dt 0.1 s: a zero output
+  # is that constant, so training starts from it). Validation (EvalCallback, the far-field
+  # validation records) picks the kept checkpoint.
+  n_timesteps: !!float 2e6
   policy: MlpPolicy
   n_envs: 64
   # observations only: the v1 rewards are small increments summing to -score (order 1)
   normalize: "dict(norm_obs=True, norm_reward=False)"
-  n_steps: 256                 # 64 x 256 = 16384 steps per rollout
+  n_steps: 128                 # 64 x 128 = 8192 steps per rollout
+  batch_size: 1024
+  n_epochs: 10
+  gamma: 1.0
+  gae_lambda: 1.0
+  learning_rate: !!float 1e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  vf_coef: 0.5
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-4, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_wrapper:
+    - agents.action_maps.LogLevelAction:
+        center: 0.11
+        decades: 1.0
+  env_kwargs:
+    ground_motions:
+      mix: [farfield-train, synthetic]
+      p: [0.5, 0.5]
+    control_dt: 0.1            # 5 substeps per decision: 5x the episodes per step budget
+    tail_duration: 2.0
+    displacement_capacity: .inf  # as the evaluation: the return is exactly -score
+
+fpb_env/FPBBridgeFriction-v1: &ppo_v1_friction
+  # a starting point (not tuned on this machine): the friction level has no log-scale anchor yet
+  n_timesteps: !!float 5e6
+  policy: MlpPolicy
+  n_envs: 64
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  n_steps: 256
   batch_size: 2048
   n_epochs: 10
-  gamma: 0.999                 # the return identity needs gamma = 1; 0.999 keeps GAE stable
+  gamma: 0.999
   gae_lambda: 0.95
   learning_rate: !!float 3e-4
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
-  # log_std_init -2: action std 0.14, small next to the [-1, 1] range (a constant level is a
-  # strong baseline, so exploration should stay near the mean action)
   policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   env_kwargs:
     ground_motions:
       mix: [farfield-train, synthetic]
       p: [0.5, 0.5]
 
-fpb_env/FPBBridgeFriction-v1:
-  <<: *ppo_v1
-
 fpb_env/FPBBridgeCombined-v1:
-  <<: *ppo_v1
+  <<: *ppo_v1_friction
