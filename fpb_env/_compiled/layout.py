@@ -21,12 +21,14 @@ Records
 ``VecState``       mutable, one row per bridge: the vector env's whole per-bridge state
 ``VecResults``     per vector step: rewards, flags, the info matrix
 ``VecWork``        scratch of one control step, one row per thread
+``MeasureRows``    constant: the output rows and energy matrices of the J1-J10 accumulators
 
 Named slots (module-level ints: numba folds them as compile-time constants). ``OUT_*``: the
 entries of a control step's ``out`` row [kN, cm, m as named]; ``TERM_*``: the reward terms (their
 weights ``MeasureProgram.weights[TERM_*]``, their signed values ``out[OUT_TERMS + TERM_*]``);
 ``OBS_*``: the observation kinds; ``PEAK_*``: the blocks of the running peaks; ``INFO_*``: the rows
-of the step-info matrix, in the order of ``INFO_KEYS``.
+of the step-info matrix, in the order of ``INFO_KEYS``; ``MROW_*`` and ``MEAS_*``: the rows and
+the blocks of the J accumulators (``measure_size``).
 
 Units: SI in every record (forces N, displacements m, ag m/s^2, times s).
 """
@@ -84,6 +86,21 @@ N_INFO = 11
 
 # the linear part of the stepper (kernel._steps)
 FULL, MODAL = 0, 1
+
+# --- the J1-J10 accumulators of ``vec_kernel.vec_step_measured`` (one row per bridge): blocks of
+# n_piers entries, then the energies and the state at the last sample (``measure_size``) ---
+MROW_VP, MROW_MP, MROW_DB, MROW_ACC = range(4)  # the rows of ``MeasureRows``, n_piers each
+N_MROWS = 4
+MEAS_ACC_PEAK = 0  # block 0: peak |absolute deck acceleration| per pier [m/s^2]
+MEAS_SUM = 1  # blocks 1 ... 4: sum over steps of (x_k^2 + x_{k+1}^2) / 2 of the rows MROW_*
+MEAS_PREV = MEAS_SUM + N_MROWS  # blocks 5 ... 8: x^2 of the rows at the last sample
+MEAS_BLOCKS = MEAS_PREV + N_MROWS  # then q + 1 energies: int v_j f_j dt (element j), int qd'E ag dt
+
+
+def measure_size(n_piers: int, n2: int, q: int) -> int:
+    """Entries of a row of J accumulators: ``MEAS_BLOCKS`` blocks of ``n_piers``, ``q + 1``
+    energies, then the stepper state (``n2``) and the friction forces (``q``) at the last sample."""
+    return MEAS_BLOCKS * n_piers + (q + 1) + n2 + q
 
 
 def peak_size(n_piers: int) -> int:
@@ -246,6 +263,31 @@ class VecWork(NamedTuple):
     mask: np.ndarray
     rhs: np.ndarray
     sol: np.ndarray
+
+
+class MeasureRows(NamedTuple):
+    """The constant program of the J accumulators (``env_kernels._accumulate``; built by
+    ``fpb_env.envs.measured.measure_rows``), in the stepper's own coordinates.
+
+    ``Rz, Rf, Rg``: the rows ``MROW_*`` (n_piers each: pier base shear and moment, deck
+    displacement at the bearings, absolute deck acceleration) ``x = Rz z + Rf f + Rg ag``.
+    The energies: with ``p = [f; ag]`` linear within a step (``p0`` at its start, slope ``s``),
+    ``int v_r p_r dt = (Ez0 z0 + Ep0 p0 + Es0 s)_r p0_r + (Ez1 z0 + Ep1 p0 + Es1 s)_r s_r`` for
+    the power rows ``r`` (each friction element's sliding velocity, then ``E' q_dot``): the
+    Gauss-Legendre sums of ``analysis.metrics.energy_by_element`` folded into matrices.
+    """
+
+    Rz: np.ndarray  # (N_MROWS * n_piers, n2)
+    Rf: np.ndarray  # (N_MROWS * n_piers, q)
+    Rg: np.ndarray  # (N_MROWS * n_piers,)
+    Ez0: np.ndarray  # (q + 1, n2)
+    Ez1: np.ndarray
+    Ep0: np.ndarray  # (q + 1, q + 1)
+    Ep1: np.ndarray
+    Es0: np.ndarray
+    Es1: np.ndarray
+    n_piers: int
+    dt: float  # [s]
 
 
 def plain(record: tuple) -> tuple:

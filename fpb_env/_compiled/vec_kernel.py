@@ -21,7 +21,9 @@ faster at N = 256. The bridges are split into one chunk per row of the work arra
 over the chunks), so each thread has its own work arrays, which stay in cache; the rows are
 ``THREAD_STRIDE`` apart, so no two threads write to one cache line. (Not
 ``numba.get_thread_id()`` for the row: cached, it fails to link when reloaded, numba 0.68.)
-Both functions are cached. ``shear_balance._paper_step`` allocates and sets ``_nrt=True``
+Both functions are cached. ``vec_step_measured`` and ``_chunk_measured`` are the same step plus
+the J1-J10 accumulators of each bridge (``accumulators._accumulate``), for the batched
+evaluation (``fpb_env.envs.measured``). ``shear_balance._paper_step`` allocates and sets ``_nrt=True``
 itself: a callee inherits ``_nrt=False`` from its caller otherwise.
 
 Numba's cache keys a function by its own file only, and these inline code from
@@ -36,6 +38,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from .accumulators import _accumulate
 from .env_kernels import _finish, _measure, _prepare, add_noise
 from .kernel import _steps
 from .layout import (  # noqa: F401  (re-exported)
@@ -45,6 +48,7 @@ from .layout import (  # noqa: F401  (re-exported)
     EpisodeParams,
     History,
     MeasureProgram,
+    MeasureRows,
     SolverCache,
     SolverWork,
     StepModel,
@@ -153,4 +157,44 @@ def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # 
                             actions, amap, mdl, prog, st, res, work, ep)  # fmt: skip
     else:  # no thread hand-off for a few bridges
         ended = _chunk(0, nb, 0, active, actions, amap, mdl, prog, st, res, work, ep)
+    return ended
+
+
+@njit(cache=True, _nrt=False)
+def _chunk_measured(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+                    meas):  # fmt: skip  # pragma: no cover
+    """``_chunk`` that also adds each active bridge's step to its row of the J accumulators
+    ``meas`` (``accumulators._accumulate``, from the substeps left in the work row ``t``)."""
+    a, m, p, s = ActionMap(*amap), StepModel(*mdl), MeasureProgram(*prog), VecState(*st)
+    r, w, e, j = VecResults(*res), VecWork(*work), EpisodeParams(*ep), MeasureRows(*mr)
+    ended = 0
+    sub = w.cap.shape[1]
+    for b in range(lo, hi):
+        k0 = s.k[b]
+        ended += _one(b, t, active, actions, a, m, p, s, r, w, e)
+        if active[b]:
+            _accumulate(j, k0, w.Z[t], w.F[t], s.ag[b], k0 * sub, meas[b])
+    return ended
+
+
+@njit(cache=True, parallel=True)
+def vec_step_measured(parallel, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+                      meas):  # fmt: skip  # pragma: no cover
+    """``vec_step`` with the J1-J10 accumulators: ``mr`` the ``MeasureRows`` (a plain tuple),
+    ``meas`` (N, ``layout.measure_size``) one row per bridge, initialised by the first step of
+    each episode. The same return values as ``vec_step``."""
+    nb = active.size
+    for b in range(nb):
+        for i in range(actions.shape[1]):
+            if not np.isfinite(actions[b, i]):
+                return -1
+    ended = 0
+    if parallel:
+        n_chunks = VecWork(*work).out.shape[0] // THREAD_STRIDE
+        for c in prange(n_chunks):
+            ended += _chunk_measured(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE,
+                                     active, actions, amap, mdl, prog, st, res, work, ep, mr,
+                                     meas)  # fmt: skip
+    else:
+        ended = _chunk_measured(0, nb, 0, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)
     return ended

@@ -1,0 +1,184 @@
+"""The vector env that also measures: J1-J10 of every sub-env's episode, without histories.
+
+:class:`MeasuredVectorEnv` is :class:`fpb_env.envs.vector_env.FPBBridgeVectorEnv` (the same
+arguments, observations, rewards and episode ends, bit for bit) whose compiled step
+(``vec_kernel.vec_step_measured``) also accumulates, per sub-env, what the criteria of
+:func:`fpb_env.analysis.metrics.response_measures` need beyond the running peaks: the
+trapezoid sums of the squared pier base shear and moment, deck displacement and absolute deck
+acceleration at every bearing (J5-J8), the peak acceleration (J4), and the energies of J10
+(every friction element's dissipation and the input energy, by the same Gauss-Legendre rule
+on the exact trajectory within each step). :meth:`MeasuredVectorEnv.measures` returns them as
+``response_measures`` does, to rounding (``tests/test_eval_batch.py`` checks 1e-9).
+
+Units: SI (forces N, moments N m, displacements m, accelerations m/s^2, energies J).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from .._compiled.layout import (
+    MEAS_ACC_PEAK,
+    MEAS_BLOCKS,
+    MEAS_SUM,
+    MROW_ACC,
+    MROW_DB,
+    MROW_MP,
+    MROW_VP,
+    N_MROWS,
+    PEAK_AR_BLOCK,
+    PEAK_DB,
+    PEAK_FD_OFFSET,
+    PEAK_MP,
+    PEAK_SLIDING,
+    PEAK_VP,
+    MeasureRows,
+    entry_point,
+    measure_size,
+    plain,
+)
+from .._compiled.vec_kernel import vec_step_measured
+from ..analysis.metrics import GAUSS_POINTS, W_REFERENCE
+from ..sim.state_space import foh_matrices
+from .vector_env import FPBBridgeVectorEnv
+
+__all__ = ["MeasuredVectorEnv", "measure_rows"]
+
+
+def measure_rows(model: Any, system: Any, to_physical: np.ndarray | None, dt: float) -> MeasureRows:
+    """The ``MeasureRows`` of ``model`` for a stepper with the map ``to_physical`` (None:
+    physical coordinates) at step ``dt`` [s]; ``system`` is its ``ContinuousSystem``.
+
+    The output rows (VP, MP, DB, absolute deck acceleration at each bearing) are those of
+    :class:`fpb_env.SimulationResult`; the energy matrices fold the Gauss-Legendre points of
+    :func:`fpb_env.analysis.metrics.energy_by_element` (``GAUSS_POINTS``) over one step.
+    """
+    m = model
+    n, q = m.n_dof, m.n_friction
+    n2 = 2 * n
+    T = np.eye(n2) if to_physical is None else np.asarray(to_physical, dtype=float)
+    n_p = sum(1 for lab in m.output_labels if lab.startswith("DP"))
+    Minv = np.linalg.inv(m.mass)
+    rows_z, rows_f, rows_g = [], [], []
+    for key in ("VP", "MP", "DB"):  # MROW_VP, MROW_MP, MROW_DB: displacement outputs
+        for i in range(n_p):
+            rows_z.append(np.concatenate([m.output_row(f"{key}{i + 1}"), np.zeros(n)]))
+            rows_f.append(np.zeros(q))
+            rows_g.append(0.0)
+    for i in range(n_p):  # MROW_ACC: o' M^-1 (B f + E ag - C q_dot - K q) + ag
+        o = m.output_row(f"DB{i + 1}") @ Minv
+        rows_z.append(np.concatenate([-o @ m.stiffness, -o @ m.damping]))
+        rows_f.append(o @ m.friction_location)
+        rows_g.append(float(o @ m.ground_load) + 1.0)
+    assert len(rows_z) == N_MROWS * n_p and (MROW_VP, MROW_MP, MROW_DB, MROW_ACC) == (0, 1, 2, 3)
+    # power rows: the sliding velocity of each friction element, then E' q_dot (input)
+    L = np.column_stack([m.friction_location, m.ground_load])  # (n, q + 1)
+    G = np.column_stack([system.B_f, system.B_g])
+    E = {k: np.zeros((q + 1, w)) for k, w in (("z0", n2), ("z1", n2), ("p0", q + 1), ("p1", q + 1),
+                                               ("s0", q + 1), ("s1", q + 1))}  # fmt: skip
+    for xi, wi in zip(*np.polynomial.legendre.leggauss(GAUSS_POINTS), strict=True):
+        tau = 0.5 * dt * (xi + 1.0)
+        Phi, G1, G2 = foh_matrices(system.A, G, tau)
+        w = 0.5 * dt * wi
+        for k, M in (("z", Phi[n:] @ T), ("p", G1[n:]), ("s", G2[n:])):
+            V = L.T @ M
+            E[f"{k}0"] += w * V
+            E[f"{k}1"] += w * tau * V
+    c = np.ascontiguousarray
+    return MeasureRows(
+        Rz=c(np.array(rows_z) @ T), Rf=c(np.array(rows_f).reshape(-1, q)), Rg=c(rows_g, dtype=float),
+        Ez0=c(E["z0"]), Ez1=c(E["z1"]), Ep0=c(E["p0"]), Ep1=c(E["p1"]), Es0=c(E["s0"]),
+        Es1=c(E["s1"]), n_piers=int(n_p), dt=float(dt),
+    )  # fmt: skip
+
+
+class MeasuredVectorEnv(FPBBridgeVectorEnv):
+    """:class:`FPBBridgeVectorEnv` that also accumulates J1-J10 of every sub-env's episode.
+
+    The same arguments, spaces, observations, rewards, episode ends and methods; every step
+    (``step`` or ``advance``) also adds the step of each active sub-env to its row of J
+    accumulators, which the first step of an episode initialises. :meth:`measures` reads them.
+    """
+
+    def _fast_kernel(self) -> None:
+        """The measured kernel's entry point, wrapped to the signature ``advance`` calls."""
+        core = self.core
+        st = core.stepper
+        if getattr(self, "_meas_rows", None) is None:
+            rows = measure_rows(core.config.model, st.system, st.to_physical, st.dt)
+            self._meas_rows, self._meas_piers = plain(rows), rows.n_piers
+            m = core.config.model
+            self._meas = np.zeros((self.num_envs, measure_size(rows.n_piers, 2 * m.n_dof, m.n_friction)))
+        entry = entry_point(vec_step_measured, True, self._all, np.zeros((self.num_envs, self._n_act)),
+                            *self._kargs, self._meas_rows, self._meas)  # fmt: skip
+        rows, meas = self._meas_rows, self._meas
+
+        def step(parallel, active, actions, *kargs):
+            return entry(parallel, active, actions, *kargs, rows, meas)
+
+        self._vec_step = step
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = super().__getstate__()
+        state.pop("_vec_step", None)
+        return state
+
+    def measures(self, i: int, weight: float = W_REFERENCE) -> dict[str, float]:
+        """The raw criteria of sub-env ``i``'s episode so far, as ``response_measures``.
+
+        Parameters
+        ----------
+        i : int
+            The sub-env.
+        weight : float
+            W [N] of J9.
+
+        Returns
+        -------
+        dict
+            ``J1`` ... ``J4`` peaks (max over piers) [N, N m, m, m/s^2], ``J5`` ... ``J8`` the
+            RMS over the window so far [same units], ``J9`` peak device force (abutment force
+            without a device) / ``weight``, ``J10`` device dissipation / input energy [-],
+            ``bearing_dissipation`` [-], ``input_energy`` [J], and ``max_sliding_m`` (peak
+            bearing sliding |DB - DP| [m]) and ``steps`` (control steps taken). NaN for a
+            sub-env that has not stepped in its episode.
+        """
+        i = int(i)
+        st = self._st
+        k = int(st.k[i])
+        nan = float("nan")
+        keys = ("J1", "J2", "J3", "J4", "J5", "J6", "J7", "J8", "J9", "J10", "bearing_dissipation",
+                "input_energy", "max_sliding_m")  # fmt: skip
+        if k == 0:
+            return {**dict.fromkeys(keys, nan), "steps": 0}
+        m = self.core.config.model
+        n_p = self._meas_piers
+        pk, acc = st.peak[i], self._meas[i]
+
+        def block(a, b):
+            return a[b * n_p : (b + 1) * n_p]
+
+        T = k * self.substeps * self.sim_dt  # the window so far [s]
+        out = {"J1": float(block(pk, PEAK_VP).max()), "J2": float(block(pk, PEAK_MP).max()),
+               "J3": float(block(pk, PEAK_DB).max()), "J4": float(block(acc, MEAS_ACC_PEAK).max())}  # fmt: skip
+        for key, r in (("J5", MROW_VP), ("J6", MROW_MP), ("J7", MROW_DB), ("J8", MROW_ACC)):
+            integral = block(acc, MEAS_SUM + r).max() * self.sim_dt
+            out[key] = float(np.sqrt(integral / T))
+        i_ar = PEAK_AR_BLOCK * n_p
+        force = pk[i_ar + PEAK_FD_OFFSET] if m.device_index is not None else pk[i_ar]
+        out["J9"] = float(force) / weight
+        q = m.n_friction
+        e = acc[MEAS_BLOCKS * n_p : MEAS_BLOCKS * n_p + q + 1]
+        e_in = float(e[q])
+        kinds = np.array([f.kind for f in m.friction])
+        dev = -float(e[:q][kinds == "device"].sum())
+        brg = -float(e[:q][kinds == "bearing"].sum())
+        ok = e_in > 0.0
+        out["J10"] = dev / e_in if ok else 0.0
+        out["bearing_dissipation"] = brg / e_in if ok else 0.0
+        out["input_energy"] = e_in
+        out["max_sliding_m"] = float(block(pk, PEAK_SLIDING).max())
+        out["steps"] = k
+        return out
