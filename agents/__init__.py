@@ -5,7 +5,12 @@
   conventional bridge as a simulated baseline;
 * :mod:`agents.semi_active` -- classical semi-active laws (Lyapunov bang-bang, clipped-optimal,
   modulated homogeneous friction, displacement trigger, bang-bang bearing friction);
-* :mod:`agents.evaluation` -- runs through the env on fixed records, grid-search tuning;
+* :mod:`agents.adaptive` -- a causal adaptive law (the level ratchets up with the running peak
+  ground acceleration);
+* :mod:`agents.evaluation` -- batched and single-env runs on fixed records, the references, the
+  mean criterion, grid-search tuning;
+* :mod:`agents.oracle` -- non-causal references: the per-record oracle constant and the
+  clairvoyant schedule;
 * :mod:`agents.compare` -- the ``fpb-env compare`` command (runs, goals, report, figures);
 * :mod:`agents.rl` and :mod:`agents.train` -- RL models and the ``fpb-env train`` command.
 
@@ -14,6 +19,7 @@ torch and stable-baselines3 are imported only by the RL modules (``rl``, ``train
 
 from __future__ import annotations
 
+from .adaptive import IntensityRatchet
 from .base import Controller, action_layout
 from .passive import ConstantFriction, ConstantLevel, friction_high, friction_low, hinged, isolated
 from .semi_active import (
@@ -26,6 +32,6 @@ from .semi_active import (
 
 __all__ = [
     "ClippedOptimal", "ConstantFriction", "ConstantLevel", "Controller", "DisplacementTrigger",
-    "FrictionBangBang", "LyapunovBangBang", "ModulatedFriction", "action_layout",
+    "FrictionBangBang", "IntensityRatchet", "LyapunovBangBang", "ModulatedFriction", "action_layout",
     "friction_high", "friction_low", "hinged", "isolated",
 ]  # fmt: skip

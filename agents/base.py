@@ -191,7 +191,9 @@ class Controller:
         if n != self._n_envs:
             self._ensure(n)
         if episode_start is not None:
-            self.reset(np.broadcast_to(np.asarray(episode_start, dtype=bool).reshape(-1), (n,)))
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if starts.any():  # most batched steps start nothing: skip the reset
+                self.reset(np.broadcast_to(starts, (n,)))
         if self._any_fresh:  # latch the episode's initial action of undriven channels
             f = self._fresh
             for i, c in enumerate(self._prev_cols):

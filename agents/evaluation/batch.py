@@ -153,16 +153,24 @@ class BatchRunner:
         Extra env arguments (see :func:`env_kwargs_of`).
     n_rows : int
         Rows of the vector env (episodes stepped together).
+    parallel : bool
+        Step the rows on numba's threads. Off by default: on the shared 2-core project machine
+        (load average 4) the 59 test records took 8-16 s per controller on 2 threads and
+        1.4-1.9 s on the calling thread (the threads wait for time slices at every step).
+    accumulate : bool
+        Accumulate J4-J8 and J10 (False: the peaks only, J1-J3, J9 and the score, faster; see
+        :class:`~fpb_env.envs.measured.MeasuredVectorEnv`).
     """
 
     def __init__(self, env_id: str = DEVICE_ENV_V1, env_kwargs: Mapping[str, Any] | None = None,
-                 n_rows: int = MAX_ROWS) -> None:  # fmt: skip
+                 n_rows: int = MAX_ROWS, parallel: bool = False, accumulate: bool = True) -> None:  # fmt: skip
         if isinstance(n_rows, bool) or not isinstance(n_rows, int | np.integer) or n_rows < 1:
             raise ValueError(f"n_rows must be a positive integer, got {n_rows!r}")
         self.env_id = env_id
         self.env_kwargs = env_kwargs_of(env_id, env_kwargs)
         self.env = MeasuredVectorEnv(int(n_rows), autoreset_mode=AutoresetMode.DISABLED,
-                                     **self.env_kwargs)  # fmt: skip
+                                     accumulate=accumulate, **self.env_kwargs)  # fmt: skip
+        self.env.parallel = bool(parallel)
 
     def controller(self, controller: Any, params: Mapping[str, Any] | None = None) -> Any:
         """``controller`` itself if it predicts (no ``params``), else ``controller(env, **params)``

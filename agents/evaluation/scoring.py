@@ -70,7 +70,7 @@ def references(records: Sequence[GroundMotion], *, env_kwargs: Mapping[str, Any]
     dict
         ``{record: {"isolated": ..., "hinged": ...[, "conventional": ...]}}``: the device levels
         0 and 1 of ``FPBBridge-v0`` (batched; with J10), and the conventional bridge (J10 = 0:
-        it has no friction element).
+        it has no friction element; its input energy is not computed, NaN).
     """
     from ..passive import ConstantLevel, conventional_result
     from .batch import run_batch
@@ -99,7 +99,8 @@ def references(records: Sequence[GroundMotion], *, env_kwargs: Mapping[str, Any]
             if conventional:
                 ep = runs["isolated"][i]
                 conv = conventional_result(ep.ground_motion, ep.dt, duration=ep.duration)
-                ref["conventional"] = response_measures(conv, energy=True)
+                ref["conventional"] = c = response_measures(conv, energy=False)
+                c["J10"] = c["bearing_dissipation"] = 0.0  # no friction element: nothing dissipated
             out[gm.name] = ref
             if cache is not None:
                 cache.put("references", keys[gm.name], ref)

@@ -100,15 +100,35 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
     The same arguments, spaces, observations, rewards, episode ends and methods; every step
     (``step`` or ``advance``) also adds the step of each active sub-env to its row of J
     accumulators, which the first step of an episode initialises. :meth:`measures` reads them.
+
+    Parameters
+    ----------
+    num_envs : int
+        The sub-envs.
+    accumulate : bool
+        False: step with the plain kernel (no accumulators, about a third faster); ``measures``
+        then has the peaks only (J1, J2, J3, J9, the sliding; the others NaN), bit for bit
+        the peaks of the accumulating kernel.
+    **kwargs
+        As :class:`FPBBridgeVectorEnv`.
     """
+
+    def __init__(self, num_envs: int = 1, *, accumulate: bool = True, **kwargs: Any) -> None:
+        if not isinstance(accumulate, bool | np.bool_):
+            raise TypeError(f"accumulate must be a bool, got {accumulate!r}")
+        self.accumulate = bool(accumulate)
+        super().__init__(num_envs, **kwargs)
 
     def _fast_kernel(self) -> None:
         """The measured kernel's entry point, wrapped to the signature ``advance`` calls."""
+        if not self.accumulate:
+            super()._fast_kernel()
+            return
         core = self.core
         st = core.stepper
         if getattr(self, "_meas_rows", None) is None:
             rows = measure_rows(core.config.model, st.system, st.to_physical, st.dt)
-            self._meas_rows, self._meas_piers = plain(rows), rows.n_piers
+            self._meas_rows = plain(rows)
             m = core.config.model
             self._meas = np.zeros((self.num_envs, measure_size(rows.n_piers, 2 * m.n_dof, m.n_friction)))
         entry = entry_point(vec_step_measured, True, self._all, np.zeros((self.num_envs, self._n_act)),
@@ -154,8 +174,9 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
         if k == 0:
             return {**dict.fromkeys(keys, nan), "steps": 0}
         m = self.core.config.model
-        n_p = self._meas_piers
-        pk, acc = st.peak[i], self._meas[i]
+        n_p = m.spec.n_piers
+        pk = st.peak[i]
+        acc = self._meas[i] if self.accumulate else np.full(measure_size(n_p, 2 * m.n_dof, m.n_friction), nan)
 
         def block(a, b):
             return a[b * n_p : (b + 1) * n_p]
@@ -170,6 +191,10 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
         force = pk[i_ar + PEAK_FD_OFFSET] if m.device_index is not None else pk[i_ar]
         out["J9"] = float(force) / weight
         q = m.n_friction
+        if not self.accumulate:
+            out.update({"J10": nan, "bearing_dissipation": nan, "input_energy": nan,
+                        "max_sliding_m": float(block(pk, PEAK_SLIDING).max()), "steps": k})  # fmt: skip
+            return out
         e = acc[MEAS_BLOCKS * n_p : MEAS_BLOCKS * n_p + q + 1]
         e_in = float(e[q])
         kinds = np.array([f.kind for f in m.friction])
