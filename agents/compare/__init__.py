@@ -33,22 +33,27 @@ Modules: :mod:`~agents.compare.runs` (controllers, record sets, tuning, evaluati
 :mod:`~agents.compare.figures` and :mod:`~agents.compare.main` (the command).
 """
 
-from .figures import figures
+from .figures import figures, pareto
 from .goals import goal_checks
 from .main import main, parse
-from .report import COLS, goals_text, table_text
+from .noncausal import noncausal
+from .report import COLS, goals_text, stats_text, table_text
+from .rl_runs import aggregate_rl, expand_paths, rl_runs
 from .runs import (
     DEV,
     FRI,
     Spec,
-    aggregate_rl,
     evaluate_all,
-    rl_runs,
+    histories,
+    recording_of,
     specs,
     test_sets,
     training_suite,
     tune_all,
 )
+from .stats import cluster_bootstrap, paired, score_stats
 
-__all__ = ["COLS", "DEV", "FRI", "Spec", "aggregate_rl", "evaluate_all", "figures", "goal_checks", "goals_text",
-           "main", "parse", "rl_runs", "specs", "table_text", "test_sets", "training_suite", "tune_all"]
+__all__ = ["COLS", "DEV", "FRI", "Spec", "aggregate_rl", "cluster_bootstrap", "evaluate_all", "expand_paths",
+           "figures", "goal_checks", "goals_text", "histories", "main", "noncausal", "paired", "pareto", "parse",
+           "recording_of", "rl_runs", "score_stats", "specs", "stats_text", "table_text", "test_sets",
+           "training_suite", "tune_all"]

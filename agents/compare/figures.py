@@ -63,3 +63,40 @@ def figures(out: Path, summ: dict, order: list[str], traces: dict, show: list[st
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     return paths
+
+
+def pareto(path: Path, sections: list[tuple[str, dict, list[str], dict | None, dict]]) -> Path:
+    """``pareto.png``: mean J1_iso and mean J3_iso against mean J9 over the test records, one row
+    of two panels per intensity. ``sections``: ``(title, summary, order, front, groups)`` with
+    the constant-level front of the oracle grid (a curve; None: none) and every controller a
+    point (non-causal ones hollow)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(sections), 2, figsize=(13, 5.2 * len(sections)), squeeze=False)
+    for (title, summ, order, front, groups), row in zip(sections, axes, strict=True):
+        for ax, key in zip(row, ("J1_iso", "J3_iso"), strict=True):
+            if front is not None:
+                ax.plot(front["J9"], front[key], "-", color="0.6", lw=1.2, label="constant level 0..1")
+                for lv, x, y in zip(front["levels"], front["J9"], front[key], strict=True):
+                    if round(lv * 100) in (1, 2, 5, 10, 20, 50, 100):
+                        ax.annotate(f"{lv:g}", (x, y), fontsize=6, color="0.4", xytext=(2, 2),
+                                    textcoords="offset points")  # fmt: skip
+            for i, n in enumerate(order):
+                m = summ[n]["mean"]
+                if key not in m or "J9" not in m or not np.isfinite(m[key]) or m[key] > 3.0:
+                    continue
+                hollow = groups.get(n) == "non-causal"
+                ax.plot(m["J9"], m[key], "o" if not n.startswith("rl") else "s", ms=6,
+                        mfc="none" if hollow else f"C{i % 10}", mec=f"C{i % 10}", label=n)  # fmt: skip
+            ax.set_xlabel("J9: peak abutment force / W (mean)")
+            ax.set_ylabel(f"{key} (mean)")
+            ax.set_title(f"{title}: {key} against J9", fontsize=9)
+            ax.grid(alpha=0.3)
+        row[1].legend(fontsize=6, loc="upper right", ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -8,15 +8,43 @@ import sys
 import time
 from pathlib import Path
 
-from fpb_env.analysis.metrics import RAW, summarise
-from fpb_env.analysis.paper import to_jsonable
+from fpb_env.analysis.metrics import summarise
 from fpb_env.commands.outputs import UsageError, check_input_dir, check_input_file, check_output_dir, fail
 
+from ..evaluation import ResultCache, references
 from ..passive import ConstantLevel
-from .figures import figures
+from .figures import figures, pareto
 from .goals import goal_checks
-from .report import _write_csv, goals_text, table_text
-from .runs import DEV, aggregate_rl, evaluate_all, rl_runs, specs, test_sets, training_suite, tune_all
+from .noncausal import noncausal
+from .report import goals_text, stats_text, table_text, write_outputs
+from .rl_runs import aggregate_rl, rl_runs
+from .runs import (
+    DEV,
+    conventional_rows,
+    evaluate_all,
+    histories,
+    recording_of,
+    specs,
+    test_sets,
+    training_suite,
+    tune_all,
+)
+from .stats import N_BOOT, score_stats
+
+CLAIRVOYANT_BUDGET = 1000  # evaluations per record (full runs)
+QUICK_BUDGET = 100  # quick runs (the synthetic default)
+
+
+def _pga(text: str) -> float | None:
+    if text.lower() in ("unscaled", "none"):
+        return None
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a PGA in g or 'unscaled', got {text!r}") from None
+    if not x > 0.0:
+        raise argparse.ArgumentTypeError(f"a PGA must be positive, got {text!r}")
+    return x
 
 
 def parse(argv):
@@ -28,13 +56,22 @@ def parse(argv):
                    help="with the paper's folder, also its other record files")
     p.add_argument("--fema", choices=("nearfield", "nearfield_pulse", "nearfield_no_pulse"))
     p.add_argument("--out", default="results/compare", help="output folder")
-    p.add_argument("--rl", nargs="+", default=None, help="RL model paths (seeds of an agent)")
+    p.add_argument("--rl", nargs="+", default=None,
+                   help="RL model paths or folders of seed runs (paths differing by seed<k> are one agent)")
     p.add_argument("--tuned", default=None, help="tuned parameters JSON to reuse")
     p.add_argument("--quick", action="store_true", help="small grids, synthetic training")
     p.add_argument("--full", action="store_true", help="full grids even on synthetic tests")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="env reset seeds")
-    p.add_argument("--pga-g", type=float, default=None, help="scale every test record [g]")
+    p.add_argument("--pga-g", type=_pga, nargs="+", default=[None], metavar="G",
+                   help="intensities: each scales every test record to G [g] ('unscaled': as recorded); "
+                        "the first gives the goals and figures")
     p.add_argument("--n-synthetic", type=int, default=3, help="synthetic test motions")
+    p.add_argument("--cache", default="results/cache", help="folder of cached references and oracles")
+    p.add_argument("--no-cache", action="store_true", help="compute everything, store nothing")
+    p.add_argument("--no-oracle", action="store_true", help="skip the non-causal references")
+    p.add_argument("--clairvoyant-budget", type=int, default=None,
+                   help=f"evaluations per record ({CLAIRVOYANT_BUDGET}; quick {QUICK_BUDGET}; 0 none)")
+    p.add_argument("--bootstrap", type=int, default=N_BOOT, help="bootstrap draws of the intervals")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--overwrite", action="store_true")
     argv = list(argv)
@@ -46,6 +83,12 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
     out = check_output_dir(args.out, "--out")
     for d in args.records or []:
         check_input_dir(d, "--records")
+    if not args.no_cache:
+        check_output_dir(args.cache, "--cache")
+    if args.clairvoyant_budget is not None and args.clairvoyant_budget < 0:
+        raise UsageError(f"--clairvoyant-budget must be >= 0, got {args.clairvoyant_budget!r}")
+    if args.bootstrap < 1:
+        raise UsageError(f"--bootstrap must be >= 1, got {args.bootstrap!r}")
     tuned = None
     if args.tuned:
         path = check_input_file(args.tuned, "--tuned")
@@ -59,9 +102,67 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
         path = Path(p)
         if not (path.exists() or path.with_suffix(".zip").is_file()):
             raise UsageError(f"--rl {p!r} does not exist")
-    files = ["summary.md", "per_record.csv", "summary.csv", "results.json", "criteria.png"]
+    files = ["summary.md", "per_record.csv", "summary.csv", "results.json", "criteria.png", "pareto.png"]
     files += [] if args.tuned else ["tuned.json"]
     return out, tuned, files
+
+
+def _label(pga) -> str:
+    return "unscaled" if pga is None else f"pga {pga:g} g"
+
+
+def _runs(all_specs, tuned) -> tuple[list, str]:
+    """The classical runs with their tuned parameters, and the best constant's name."""
+    runs, best_constant = [], "isolated"
+    level = tuned.get("constant", {}).get("params", {}).get("level")
+    for sp in all_specs:
+        if sp.name == "constant":  # tuned only: the swept levels are run under their names
+            continue
+        params = {**sp.params, **tuned.get(sp.name, {}).get("params", {})}
+        runs.append((sp.name, sp.group, sp.env_id, sp.factory, params, None))
+        if sp.factory is ConstantLevel and params["level"] == level:
+            best_constant = sp.name
+    if level is not None and best_constant == "isolated" and level != 0.0:
+        best_constant = f"constant_{level:g}"  # a level outside the sweep (from --tuned)
+        runs.insert(2, (best_constant, "passive", DEV, ConstantLevel, {"level": level}, None))
+    return runs, best_constant
+
+
+def _section(pga, records, sets, set_of, cluster, args, runs, rlr, groups, best_constant, cache, quick,
+             timings, log) -> dict:  # fmt: skip
+    """Every controller at one intensity: rows, summaries, intervals, goals."""
+    lab = _label(pga)
+    t0 = time.perf_counter()
+    refs = references(records, pga_g=pga, cache=cache)
+    timings[f"references ({lab})"] = time.perf_counter() - t0
+    log(f"[{lab}] references of {len(records)} records in {timings[f'references ({lab})']:.1f} s")
+    rows, times = evaluate_all(runs, records, set_of, args.seeds, pga, refs, log)
+    timings[f"classical controllers ({lab})"] = sum(times.values())
+    rl_rows, rl_times = evaluate_all(rlr, records, set_of, args.seeds, pga, refs, log) if rlr else ([], {})
+    timings[f"RL policies ({lab})"] = sum(rl_times.values())
+    rows = conventional_rows(records, set_of, args.seeds, pga, refs) + rows + rl_rows
+    agg, spread = aggregate_rl(rows, groups)
+    rows += agg
+    front = None
+    if not args.no_oracle:
+        budget = args.clairvoyant_budget
+        budget = (QUICK_BUDGET if quick else CLAIRVOYANT_BUDGET) if budget is None else budget
+        nc_rows, front, secs = noncausal(records, set_of, args.seeds, pga, refs, budget=budget, cache=cache,
+                                         log=log)  # fmt: skip
+        rows += nc_rows
+        timings.update({f"{k} ({lab})": v for k, v in secs.items()})
+    t0 = time.perf_counter()
+    order = list(dict.fromkeys(r["controller"] for r in rows))
+    summ = {n: summarise([r for r in rows if r["controller"] == n]) for n in order}
+    by_set = {s: {n: summarise([r for r in rows if r["controller"] == n and r["set"] == s])
+                  for n in order} for s, _ in sets}  # fmt: skip
+    stats = score_stats(rows, best_constant, cluster, args.bootstrap)
+    goals = goal_checks([r for r in rows if r["group"] != "rl-seed"], best_constant)
+    timings[f"statistics ({lab})"] = time.perf_counter() - t0
+    groups_of = {r["controller"]: r["group"] for r in rows}
+    return {"pga_g": pga, "label": lab, "rows": rows, "order": order, "summary": summ, "by_set": by_set,
+            "stats": stats, "goals": goals, "rl_spread": spread, "front": front, "groups": groups_of,
+            "eval_seconds": {**times, **rl_times}}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,94 +186,82 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {existing[0]} exists (and {len(existing) - 1} more); use --overwrite",
               file=sys.stderr)
         return 2
+    timings: dict[str, float] = {}
     try:
+        t0 = time.perf_counter()
         sets = test_sets(args, log)
+        timings["records"] = time.perf_counter() - t0
         # explicit --rl paths must load (an error, not a warning); ./models runs may be skipped
         paths = args.rl or ([str(p.parent) for p in sorted(Path("models").rglob("model.zip"))]
                             if Path("models").is_dir() else [])  # final models of ./models runs
+        t0 = time.perf_counter()
         rlr, groups = rl_runs(paths, log, strict=bool(args.rl)) if paths else ([], {})
+        timings["RL loading"] = time.perf_counter() - t0
     except (ValueError, ImportError, OSError) as exc:  # UsageError is a ValueError
         return fail(exc)
+    cache = None if args.no_cache else ResultCache(args.cache)
     synthetic = [s for s, _ in sets] == ["synthetic"]
     quick = args.quick or (synthetic and not args.full)
     all_specs = specs()
+    t0 = time.perf_counter()
     if args.tuned:
         log(f"tuned parameters from {args.tuned}")
-    t_tune = time.perf_counter()
-    if not args.tuned:
+    else:
         train = training_suite(quick, log=log)
-        log(f"tuning on {len(train)} training records ({'quick' if quick else 'full'} grids)")
-        tuned = tune_all(all_specs, train, quick, log)
-    t_tune = time.perf_counter() - t_tune
-    runs, best_constant = [], "isolated"
-    level = tuned.get("constant", {}).get("params", {}).get("level")
-    for sp in all_specs:
-        if sp.name == "constant":  # tuned only: the swept levels are run under their names
-            continue
-        params = {**sp.params, **tuned.get(sp.name, {}).get("params", {})}
-        runs.append((sp.name, sp.group, sp.env_id, sp.factory, params, None))
-        if sp.factory is ConstantLevel and params["level"] == level:
-            best_constant = sp.name
-    if level is not None and best_constant == "isolated" and level != 0.0:
-        best_constant = f"constant_{level:g}"  # a level outside the sweep (from --tuned)
-        runs.insert(2, (best_constant, "passive", DEV, ConstantLevel, {"level": level}, None))
+        log(f"tuning on {len(train)} training records ({'quick' if quick else 'full'} grids, batched)")
+        tuned = tune_all(all_specs, train, quick, log, cache=cache)
+    timings["tuning"] = t_tune = time.perf_counter() - t0
+    runs, best_constant = _runs(all_specs, tuned)
     records = [g for _, rs in sets for g in rs]
-    log(f"test: {len(records)} records ({', '.join(f'{s}: {len(r)}' for s, r in sets)}), "
-        f"seeds {args.seeds}, pga_g {args.pga_g}; {len(runs) + len(rlr)} controllers")
-    plot = [g.name for s, rs in sets if s in ("paper", "synthetic") for g in rs][:3]
-    rows, times, traces = evaluate_all(runs + rlr, sets, args.seeds, args.pga_g, plot, log)
-    agg, spread = aggregate_rl(rows, groups)
-    rows += agg
-    order = list(dict.fromkeys(r["controller"] for r in rows))
-    summ = {n: summarise([r for r in rows if r["controller"] == n]) for n in order}
-    by_set = {s: {n: summarise([r for r in rows if r["controller"] == n and r["set"] == s])
-                  for n in order} for s, _ in sets}  # fmt: skip
-    goals = goal_checks([r for r in rows if r["group"] != "rl-seed"], best_constant)
-    runtime = time.perf_counter() - t_start
-    # --- print and write
-    text = [f"## mean over {len(records)} test records x {len(args.seeds)} seed(s) "
-            "(J1-J8 / isolated bridge; J9 F/W; J10 E_dev/E_in; score = (J1+J3+J9/J9_hinged)/3)",
-            table_text(summ, order, "mean"), "", "## worst record", table_text(summ, order, "worst"),
-            "", goals_text(goals)]  # fmt: skip
-    if spread:
-        text += ["", "RL over seeds (mean score): " + "; ".join(
-            f"{k}: {v['mean']:.4f} +- {v['std']:.4f} [{v['min']:.4f}, {v['max']:.4f}], "
-            f"{v['seeds']} seeds{' (fewer than 5!)' if v['seeds'] < 5 else ''}"
-            for k, v in spread.items())]  # fmt: skip
-    text += ["", f"best constant level (training suite): {best_constant}; runtime {runtime:.1f} s"
-             f" (tuning {t_tune:.1f} s, evaluation {sum(times.values()):.1f} s)"]
-    print("\n".join(text))
-    out.mkdir(parents=True, exist_ok=True)
-    conv_cols = [f"{k}_conv" for k in RAW]
-    md = ["# Controller comparison", "", f"Test sets: {', '.join(f'{s} ({len(r)})' for s, r in sets)}; "
-          f"seeds {args.seeds}; PGA scaling {args.pga_g}.", "", "Criteria: see `fpb_env.analysis.metrics`;"
-          " score = (J1_iso + J3_iso + J9/J9_hinged)/3 per record, averaged.", ""]  # fmt: skip
-    for s_name, sm in [("all test records", summ)] + [(s, by_set[s]) for s, _ in sets]:
-        for stat in ("mean", "worst"):
-            md += [f"## {stat}, {s_name} (normalised by the isolated bridge)", "",
-                   table_text(sm, order, stat, md=True), ""]
-        md += [f"## mean, {s_name} (normalised by the conventional bridge)", "",
-               table_text(sm, order, "mean", conv_cols, md=True), ""]  # fmt: skip
-    md += ["## Goals", "", "```", goals_text(goals), "```", "", "## Tuned parameters", "",
-           "```json", json.dumps({k: {"params": v["params"], "train_score": v["score"]}
-                                  for k, v in tuned.items()}, indent=1), "```", ""]  # fmt: skip
-    (out / "summary.md").write_text("\n".join(md))
-    _write_csv(out / "per_record.csv", rows)
-    _write_csv(out / "summary.csv", [{"controller": n, "stat": st, **summ[n][st]}
-                                     for n in order for st in ("mean", "worst")])  # fmt: skip
-    if not args.tuned:
-        (out / "tuned.json").write_text(json.dumps(to_jsonable(tuned), indent=1))
-    res = {"argv": argv, "sets": {s: [g.name for g in r] for s, r in sets}, "tuned": tuned,
-           "best_constant": best_constant, "summary": summ, "by_set": by_set, "goals": goals,
-           "rl_spread": spread, "eval_seconds": times, "tune_seconds": t_tune,
-           "runtime_seconds": runtime, "rows": rows}
-    (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1))
+    set_of = {g.name: s for s, rs in sets for g in rs}
+    cluster = {g.name: recording_of(g) for g in records}
+    log(f"test: {len(records)} records ({', '.join(f'{s}: {len(r)}' for s, r in sets)}; "
+        f"{len(set(cluster.values()))} recordings), seeds {args.seeds}, intensities "
+        f"{[_label(p) for p in args.pga_g]}; {len(runs) + len(rlr)} controllers")
+    sections = [_section(pga, records, sets, set_of, cluster, args, runs, rlr, groups, best_constant, cache,
+                         quick, timings, log) for pga in dict.fromkeys(args.pga_g)]  # fmt: skip
+    main_sec = sections[0]
+    traces = {}
     if not args.no_figures:
-        sa = [n for n in order if summ[n]["n"] and rows[[r["controller"] for r in rows]
-              .index(n)]["group"] in ("semi-active", "rl")]  # fmt: skip
+        t0 = time.perf_counter()
+        out.mkdir(parents=True, exist_ok=True)
+        summ = main_sec["summary"]
+        sa = [n for n in main_sec["order"] if summ[n]["n"] and main_sec["groups"][n] in ("semi-active", "rl")]
         best_sa = sorted(sa, key=lambda n: summ[n]["mean"]["score"])[:2]
-        show = ["isolated", "hinged", best_constant, *best_sa]
-        figures(out, summ, order, traces, list(dict.fromkeys(show)))
+        show = list(dict.fromkeys(["isolated", "hinged", best_constant, *best_sa]))
+        plot = [g for s, rs in sets if s in ("paper", "synthetic") for g in rs][:3]
+        shown = [r for r in runs + rlr if r[0] in show or r[0] == "isolated"]
+        traces = histories(shown, plot, args.seeds[0], main_sec["pga_g"], log)
+        figures(out, summ, main_sec["order"], traces, show)
+        pareto(out / "pareto.png", [(s["label"], s["summary"], s["order"], s["front"], s["groups"])
+                                    for s in sections])  # fmt: skip
+        timings["figures"] = time.perf_counter() - t0
+    # --- print and write
+    text = []
+    for sec in sections:
+        summ, order = sec["summary"], sec["order"]
+        text += [f"## [{sec['label']}] mean over {len(records)} test records x {len(args.seeds)} seed(s) "
+                 "(J1-J8 / isolated bridge; J9 F/W; J10 E_dev/E_in; score = (J1+J3+J9/J9_hinged)/3; "
+                 "non-causal rows know the record in advance)",
+                 table_text(summ, order, "mean"), "", f"## [{sec['label']}] worst record",
+                 table_text(summ, order, "worst"), "",
+                 f"## [{sec['label']}] mean score, 95 % interval resampling recordings, and the paired "
+                 f"difference to the best constant ({best_constant})",
+                 stats_text(sec["stats"], order, best_constant), "", goals_text(sec["goals"])]  # fmt: skip
+        if sec["rl_spread"]:
+            text += ["", "RL over seeds (mean score): " + "; ".join(
+                f"{k}: {v['mean']:.4f} +- {v['std']:.4f} [{v['min']:.4f}, {v['max']:.4f}], "
+                f"{v['seeds']} seeds{' (fewer than 5!)' if v['seeds'] < 5 else ''}"
+                for k, v in sec["rl_spread"].items())]  # fmt: skip
+        text.append("")
+    runtime = time.perf_counter() - t_start
+    timings["total"] = runtime
+    eval_total = sum(sum(s["eval_seconds"].values()) for s in sections)
+    text += [f"best constant level (training suite): {best_constant}; runtime {runtime:.1f} s"
+             f" (tuning {t_tune:.1f} s, evaluation {eval_total:.1f} s)",
+             "time per part [s]: " + "; ".join(f"{k} {v:.1f}" for k, v in timings.items())]
+    print("\n".join(text))
+    write_outputs(out, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime)
     written = [f for f in files if not (args.no_figures and f.endswith(".png"))]
     log(f"wrote {out}/ ({', '.join(written)}{'' if args.no_figures else ', history_*.png'})")
     return 0

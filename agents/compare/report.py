@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
 from fpb_env.analysis.metrics import RAW
+from fpb_env.analysis.paper import to_jsonable
 
 COLS = [f"{k}_iso" for k in RAW] + ["J9", "J10", "score"]
 
@@ -58,6 +60,26 @@ def goals_text(goals: dict) -> str:
     return "\n".join(lines)
 
 
+def stats_text(stats: dict, order: list[str], best_constant: str, md: bool = False) -> str:
+    """The mean score with its 95 % cluster-bootstrap interval and the paired difference to the
+    best constant with its interval, per controller."""
+    head = ["controller", "score", "95% CI", f"- {best_constant}", "95% CI", "recordings"]
+    lines = (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] if md
+             else [f"{head[0]:<34}{head[1]:>9}{head[2]:>18}{head[3]:>22}{head[4]:>20}{head[5]:>11}"])  # fmt: skip
+    for n in order:
+        if n not in stats:
+            continue
+        s, d = stats[n]["score"], stats[n]["diff_best_constant"]
+        ci = f"[{s['lo']:.4f}, {s['hi']:.4f}]"
+        dd = dci = ""
+        if d is not None and n != best_constant:
+            dd, dci = f"{d['mean']:+.4f}", f"[{d['lo']:+.4f}, {d['hi']:+.4f}]"
+        vals = [f"{s['mean']:.4f}", ci, dd, dci, str(s["clusters"])]
+        lines.append("| " + " | ".join([n, *vals]) + " |" if md
+                     else f"{n:<34}{vals[0]:>9}{vals[1]:>18}{vals[2]:>22}{vals[3]:>20}{vals[4]:>11}")  # fmt: skip
+    return "\n".join(lines)
+
+
 def _write_csv(path: Path, rows: list[dict]) -> None:
     keys: list[str] = []
     for r in rows:
@@ -66,3 +88,55 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
         w = csv.DictWriter(fh, keys)
         w.writeheader()
         w.writerows(rows)
+
+
+def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime) -> None:
+    """``summary.md``, ``per_record.csv``, ``summary.csv``, ``results.json`` (the first section's
+    keys as before, every intensity under ``by_pga``) and ``tuned.json`` (unless ``--tuned``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    conv_cols = [f"{k}_conv" for k in RAW]
+    md = ["# Controller comparison", "", f"Test sets: {', '.join(f'{s} ({len(r)})' for s, r in sets)}; "
+          f"seeds {args.seeds}; intensities {[s['label'] for s in sections]}.", "",
+          "Criteria: see `fpb_env.analysis.metrics`; score = (J1_iso + J3_iso + J9/J9_hinged)/3 per record, "
+          "averaged. Rows marked (non-causal) know the record in advance: bounds, not controllers. Intervals: "
+          "95 % percentile bootstrap resampling recordings (the a/b components of a FEMA P695 recording "
+          "together).", ""]  # fmt: skip
+    for sec in sections:
+        lab, summ, by_set, order = sec["label"], sec["summary"], sec["by_set"], sec["order"]
+        md += [f"# {lab}", "", f"## mean score and paired difference to {best_constant} ({lab})", "",
+               stats_text(sec["stats"], order, best_constant, md=True), ""]  # fmt: skip
+        for s_name, sm in [("all test records", summ)] + [(s, by_set[s]) for s, _ in sets]:
+            for stat in ("mean", "worst"):
+                md += [f"## {stat}, {s_name} (normalised by the isolated bridge; {lab})", "",
+                       table_text(sm, order, stat, md=True), ""]
+            md += [f"## mean, {s_name} (normalised by the conventional bridge; {lab})", "",
+                   table_text(sm, order, "mean", conv_cols, md=True), ""]  # fmt: skip
+        md += [f"## Goals ({lab})", "", "```", goals_text(sec["goals"]), "```", ""]
+    md += ["## Tuned parameters", "", "```json", json.dumps({k: {"params": v["params"], "train_score": v["score"]}
+                                                            for k, v in tuned.items()}, indent=1), "```", "",
+           "## Time per part [s]", "", "```", json.dumps({k: round(v, 2) for k, v in timings.items()}, indent=1),
+           "```", ""]  # fmt: skip
+    (out / "summary.md").write_text("\n".join(md))
+    rows = [r for sec in sections for r in sec["rows"]]
+    _write_csv(out / "per_record.csv", rows)
+    summary_rows = []
+    for sec in sections:
+        for n in sec["order"]:
+            st = sec["stats"].get(n, {})
+            ci = st.get("score") or {}
+            d = st.get("diff_best_constant") or {}
+            for stat in ("mean", "worst"):
+                extra = {"score_ci_lo": ci.get("lo"), "score_ci_hi": ci.get("hi"), "diff_best_constant": d.get("mean"),
+                         "diff_ci_lo": d.get("lo"), "diff_ci_hi": d.get("hi")} if stat == "mean" else {}  # fmt: skip
+                summary_rows.append({"controller": n, "stat": stat, "pga_g": sec["pga_g"], **sec["summary"][n][stat],
+                                     **extra})  # fmt: skip
+    _write_csv(out / "summary.csv", summary_rows)
+    if not args.tuned:
+        (out / "tuned.json").write_text(json.dumps(to_jsonable(tuned), indent=1))
+    keep = ("summary", "by_set", "stats", "goals", "rl_spread", "front", "eval_seconds")
+    main = sections[0]
+    res = {"argv": argv, "sets": {s: [g.name for g in r] for s, r in sets}, "tuned": tuned,
+           "best_constant": best_constant, **{k: main[k] for k in keep}, "pga_g": main["pga_g"],
+           "tune_seconds": t_tune, "runtime_seconds": runtime, "timings": timings, "rows": main["rows"],
+           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}}  # fmt: skip
+    (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1))

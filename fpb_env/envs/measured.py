@@ -198,8 +198,8 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
         e = acc[MEAS_BLOCKS * n_p : MEAS_BLOCKS * n_p + q + 1]
         e_in = float(e[q])
         kinds = np.array([f.kind for f in m.friction])
-        dev = -float(e[:q][kinds == "device"].sum())
-        brg = -float(e[:q][kinds == "bearing"].sum())
+        dev = 0.0 - float(e[:q][kinds == "device"].sum())  # 0.0, not -0.0, without a device
+        brg = 0.0 - float(e[:q][kinds == "bearing"].sum())
         ok = e_in > 0.0
         out["J10"] = dev / e_in if ok else 0.0
         out["bearing_dissipation"] = brg / e_in if ok else 0.0
