@@ -197,6 +197,8 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         rlr, groups = rl_runs(paths, log, strict=bool(args.rl)) if paths else ([], {})
         timings["RL loading"] = time.perf_counter() - t0
+        if "torch" in sys.modules:  # one intra-op thread: 2 ms a batched predict instead of 55 (2 loaded cores)
+            sys.modules["torch"].set_num_threads(1)
     except (ValueError, ImportError, OSError) as exc:  # UsageError is a ValueError
         return fail(exc)
     cache = None if args.no_cache else ResultCache(args.cache)

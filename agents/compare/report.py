@@ -20,16 +20,17 @@ def _fmt(v: float) -> str:
 def table_text(summ: dict, order: list[str], stat: str, cols=COLS, md: bool = False) -> str:
     """A fixed-width (or Markdown) table of ``stat`` ("mean"/"worst") per controller."""
     head = ["controller", *cols]
+    w = max([34, *(len(n) + 1 for n in order)])  # the name column fits the longest name
     lines = []
     if md:
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     else:
-        lines.append(f"{head[0]:<34}" + "".join(f"{c:>9}" for c in cols))
+        lines.append(f"{head[0]:<{w}}" + "".join(f"{c:>9}" for c in cols))
     for n in order:
         s = summ[n][stat]
         vals = [_fmt(s.get(c, float("nan"))) for c in cols]
         lines.append("| " + " | ".join([n, *vals]) + " |" if md
-                     else f"{n:<34}" + "".join(f"{v:>9}" for v in vals))  # fmt: skip
+                     else f"{n:<{w}}" + "".join(f"{v:>9}" for v in vals))  # fmt: skip
     return "\n".join(lines)
 
 
