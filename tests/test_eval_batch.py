@@ -181,9 +181,17 @@ def test_rl_policy_predicts_in_batch(recs):
     path = Path(__file__).resolve().parents[1] / "models" / "ppo_FPBBridge-v0_seed0"
     if not (path / "model.zip").is_file():
         pytest.skip("no PPO model in models/")
+    from agents.fast_policy import numpy_policy
+
     pol = load_policy(path)
+    fast = numpy_policy(pol)
+    assert fast is not None  # an MLP PPO policy: the numpy forward pass applies and checks out
+    obs = np.random.default_rng(0).normal(0.0, 2.0, (200, pol.observation_space.shape[0])).astype(np.float32)
+    assert np.max(np.abs(fast.predict(obs)[0] - pol.predict(obs)[0])) < 1e-5
     env_id = json.loads((path / "config.json").read_text()).get("env")
-    batch = run_batch(pol, recs, env_id=env_id, env_kwargs=TAIL)
-    for b, ep in zip(batch, run_records(lambda env: pol, recs, env_id=env_id, env_kwargs=TAIL), strict=True):
-        # float32 forward passes of a batch and of one row may differ in their last bits
-        _close(b.measures, response_measures(ep.result), keys=("J1", "J3", "J9"), rtol=1e-3)
+    single = [response_measures(ep.result) for ep in run_records(lambda env: pol, recs, env_id=env_id,
+                                                                 env_kwargs=TAIL)]  # fmt: skip
+    for p in (pol, fast):
+        for b, raw in zip(run_batch(p, recs, env_id=env_id, env_kwargs=TAIL), single, strict=True):
+            # float32 forward passes of a batch and of one row differ in their last bits
+            _close(b.measures, raw, keys=("J1", "J3", "J9"), rtol=1e-5)

@@ -43,6 +43,7 @@ def rl_runs(paths: list[str], log=print, strict: bool = False) -> tuple[list, di
     :class:`fpb_env.commands.outputs.UsageError`; otherwise it is skipped with a warning.
     """
     try:
+        from ..fast_policy import numpy_policy
         from ..rl import load_policy
     except ImportError as exc:
         if strict:
@@ -69,7 +70,8 @@ def rl_runs(paths: list[str], log=print, strict: bool = False) -> tuple[list, di
         agent = agent_dir or re.sub(r"[_-]?seed[_-]?\d+", "", label, flags=re.I) or label
         name = f"rl:{agent}:{label}" if label != agent else f"rl:{agent}:{len(groups.get(agent, []))}"
         groups.setdefault(agent, []).append(name)
-        runs.append((name, "rl-seed", env_id, pol, {}, kw))
+        # the same MLP in numpy where it checks out (SB3's predict dominated the batched runs)
+        runs.append((name, "rl-seed", env_id, numpy_policy(pol) or pol, {}, kw))
     return runs, groups
 
 
