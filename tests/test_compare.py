@@ -66,3 +66,31 @@ def test_goal_checks_and_rl_aggregation():
     assert c["rl:sac"]["rl_ge_best_semi_active"]
     assert c["rl:sac"]["worst_force_over_hinged"] == pytest.approx(0.3 / 0.8)
     assert c["rl:sac"]["force_le_half_hinged_every_record"]
+
+
+def test_compare_intensities_non_causal_rows_and_the_cache(tmp_path):
+    args = ("--n-synthetic", "2", "--pga-g", "unscaled", "0.5", "--clairvoyant-budget", "20", "--no-figures",
+            "--cache", str(tmp_path / "cache"), "--bootstrap", "200")  # fmt: skip
+    p = _run(tmp_path, *args, "--out", "a")
+    assert p.returncode == 0, p.stderr[-3000:]
+    res = json.loads((tmp_path / "a" / "results.json").read_text())
+    assert list(res["by_pga"]) == ["unscaled", "pga 0.5 g"] and res["pga_g"] is None
+    rows = res["rows"]
+    for sec in res["by_pga"].values():
+        summ = sec["summary"]
+        orc, clair = summ["oracle_constant (non-causal)"], summ["clairvoyant (non-causal)"]
+        assert clair["mean"]["score"] <= orc["mean"]["score"] <= summ["constant_0.1"]["mean"]["score"] + 1e-12
+        st = sec["stats"]["lyapunov"]
+        assert st["score"]["lo"] <= st["score"]["mean"] <= st["score"]["hi"]
+        assert st["diff_best_constant"] is not None
+    assert rows and {r["controller"] for r in rows} >= {"oracle_constant (non-causal)", "intensity_ratchet"}
+    assert "time per part" in p.stdout and "(non-causal)" in p.stdout
+    cached = sorted(p.name.split("-")[0] for p in (tmp_path / "cache").glob("*.json"))
+    assert {"oracle_constant", "clairvoyant", "references"} <= set(cached)
+    again = _run(tmp_path, *args, "--out", "b", "--tuned", str(tmp_path / "a" / "tuned.json"))
+    assert again.returncode == 0, again.stderr[-3000:]
+    res_b = json.loads((tmp_path / "b" / "results.json").read_text())
+    for sec in ("unscaled", "pga 0.5 g"):  # the same tuned parameters, the cached oracles: the same tables
+        a, b = res["by_pga"][sec]["summary"], res_b["by_pga"][sec]["summary"]
+        for name in ("lyapunov", "oracle_constant (non-causal)", "clairvoyant (non-causal)"):
+            assert b[name]["mean"]["score"] == a[name]["mean"]["score"]

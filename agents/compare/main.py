@@ -58,6 +58,8 @@ def parse(argv):
     p.add_argument("--out", default="results/compare", help="output folder")
     p.add_argument("--rl", nargs="+", default=None,
                    help="RL model paths or folders of seed runs (paths differing by seed<k> are one agent)")
+    p.add_argument("--rl-torch", action="store_true",
+                   help="RL actions by SB3's predict (default: the same MLP in numpy, agents.fast_policy)")
     p.add_argument("--tuned", default=None, help="tuned parameters JSON to reuse")
     p.add_argument("--quick", action="store_true", help="small grids, synthetic training")
     p.add_argument("--full", action="store_true", help="full grids even on synthetic tests")
@@ -195,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         paths = args.rl or ([str(p.parent) for p in sorted(Path("models").rglob("model.zip"))]
                             if Path("models").is_dir() else [])  # final models of ./models runs
         t0 = time.perf_counter()
-        rlr, groups = rl_runs(paths, log, strict=bool(args.rl)) if paths else ([], {})
+        rlr, groups = rl_runs(paths, log, strict=bool(args.rl), fast=not args.rl_torch) if paths else ([], {})
         timings["RL loading"] = time.perf_counter() - t0
         if "torch" in sys.modules:  # one intra-op thread: 2 ms a batched predict instead of 55 (2 loaded cores)
             sys.modules["torch"].set_num_threads(1)

@@ -36,8 +36,12 @@ def expand_paths(paths: list[str]) -> list[tuple[str, str | None]]:
     return out
 
 
-def rl_runs(paths: list[str], log=print, strict: bool = False) -> tuple[list, dict]:
+def rl_runs(paths: list[str], log=print, strict: bool = False, fast: bool = True) -> tuple[list, dict]:
     """``(runs, groups)``: one run per policy path; ``groups`` maps agent -> its seed runs.
+
+    ``fast``: evaluate each policy as :func:`agents.fast_policy.numpy_policy` where it applies
+    (its actions differ from SB3's float32 ones in the last bits; over the 59 test records that
+    moved a PPO seed's mean score by up to 0.002, a fifth of the seeds' spread).
 
     With ``strict`` (paths the user named with ``--rl``) a path that cannot be loaded raises
     :class:`fpb_env.commands.outputs.UsageError`; otherwise it is skipped with a warning.
@@ -71,7 +75,7 @@ def rl_runs(paths: list[str], log=print, strict: bool = False) -> tuple[list, di
         name = f"rl:{agent}:{label}" if label != agent else f"rl:{agent}:{len(groups.get(agent, []))}"
         groups.setdefault(agent, []).append(name)
         # the same MLP in numpy where it checks out (SB3's predict dominated the batched runs)
-        runs.append((name, "rl-seed", env_id, numpy_policy(pol) or pol, {}, kw))
+        runs.append((name, "rl-seed", env_id, (numpy_policy(pol) if fast else None) or pol, {}, kw))
     return runs, groups
 
 
