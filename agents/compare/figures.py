@@ -69,7 +69,7 @@ def pareto(path: Path, sections: list[tuple[str, dict, list[str], dict | None, d
     """``pareto.png``: mean J1_iso and mean J3_iso against mean J9 over the test records, one row
     of two panels per intensity. ``sections``: ``(title, summary, order, front, groups)`` with
     the constant-level front of the oracle grid (a curve; None: none) and every controller a
-    point (non-causal ones hollow)."""
+    point (non-causal ones hollow; an RL agent as its seeds' mean; not the conventional bridge)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -84,13 +84,16 @@ def pareto(path: Path, sections: list[tuple[str, dict, list[str], dict | None, d
                     if round(lv * 100) in (1, 2, 5, 10, 20, 50, 100):
                         ax.annotate(f"{lv:g}", (x, y), fontsize=6, color="0.4", xytext=(2, 2),
                                     textcoords="offset points")  # fmt: skip
-            for i, n in enumerate(order):
+            shown = [n for n in order if groups.get(n) not in ("rl-seed", "baseline")]  # agents, not seeds
+            colors = plt.get_cmap("tab20")(np.linspace(0.0, 1.0, max(len(shown), 2)))
+            marker = {"passive": "o", "semi-active": "D", "rl": "s", "non-causal": "o"}
+            for c, n in zip(colors, shown, strict=True):
                 m = summ[n]["mean"]
                 if key not in m or "J9" not in m or not np.isfinite(m[key]) or m[key] > 3.0:
                     continue
                 hollow = groups.get(n) == "non-causal"
-                ax.plot(m["J9"], m[key], "o" if not n.startswith("rl") else "s", ms=6,
-                        mfc="none" if hollow else f"C{i % 10}", mec=f"C{i % 10}", label=n)  # fmt: skip
+                ax.plot(m["J9"], m[key], marker.get(groups.get(n), "o"), ms=7 if hollow else 6,
+                        mfc="none" if hollow else c, mec=c, mew=1.5 if hollow else 1.0, label=n)  # fmt: skip
             ax.set_xlabel("J9: peak abutment force / W (mean)")
             ax.set_ylabel(f"{key} (mean)")
             ax.set_title(f"{title}: {key} against J9", fontsize=9)
