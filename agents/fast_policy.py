@@ -84,10 +84,13 @@ class NumpyPolicy:
             if act is not None:
                 x = act(x)
         if self.output == "clip":
-            return np.clip(x, self.low, self.high)
-        if self.output == "tanh":
-            x = np.tanh(x)
-        return self.low + 0.5 * (x + 1.0) * (self.high - self.low)
+            x = np.clip(x, self.low, self.high)
+        else:
+            if self.output == "tanh":
+                x = np.tanh(x)
+            x = self.low + 0.5 * (x + 1.0) * (self.high - self.low)
+        amap = getattr(self.inner, "action_map", None)  # the run's agent-side action map
+        return x if amap is None else np.asarray(amap(x), dtype=np.float64)
 
     def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:  # fmt: skip
@@ -111,7 +114,7 @@ def numpy_policy(policy: Any, n_check: int = 64, seed: int = 0) -> NumpyPolicy |
     where it differs from SB3's ``predict`` by more than :data:`TOLERANCE` on ``n_check``
     random observations."""
     plan = _plan(policy.model)
-    if plan is None:
+    if plan is None or getattr(policy, "frame_stack", 1) > 1:  # stacked frames: SB3's path
         return None
     fast = NumpyPolicy(policy, *plan)
     shape = policy.observation_space.shape

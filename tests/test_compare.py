@@ -66,6 +66,9 @@ def test_goal_checks_and_rl_aggregation():
     assert c["rl:sac"]["rl_ge_best_semi_active"]
     assert c["rl:sac"]["worst_force_over_hinged"] == pytest.approx(0.3 / 0.8)
     assert c["rl:sac"]["force_le_half_hinged_every_record"]
+    # issue 11's RL lines: seed mean 0.30 against constant 0.36 and lyapunov 0.32
+    assert c["rl:sac"]["rl_le_best_constant"] and c["rl:sac"]["rl_le_every_classical"]
+    assert "rl_le_best_constant" not in c["lyapunov"]
 
 
 def test_compare_intensities_non_causal_rows_and_the_cache(tmp_path):

@@ -33,9 +33,34 @@ def goal_checks(rows: list[dict], best_constant: str) -> dict:
         g["better_than_best_constant"] = mean[n] < mean.get(best_constant, math.inf)
         if by[n][0]["group"] == "rl" and best_classical is not None:
             g["rl_ge_best_semi_active"] = mean[n] <= mean[best_classical]
+        if by[n][0]["group"] == "rl":  # issue 11's goals (rows: the seed means per record)
+            g.update(_rl_goals(n, by, mean, classical, best_constant))
         table[n] = g
     best = min(cands, key=mean.get) if cands else None
     rl = [n for n in cands if by[n][0]["group"] == "rl"]
     return {"best": best, "best_classical": best_classical, "best_constant": best_constant,
             "best_constant_score": mean.get(best_constant), "candidates": table,
             "rl_evaluated": bool(rl)}  # fmt: skip
+
+
+def _rl_goals(n: str, by: dict, mean: dict, classical: list[str], best_constant: str) -> dict:
+    """An RL agent against the best constant, every classical law, the oracle constant (the
+    stretch line best - (best - oracle) / 3), the safety line (seed-mean J1_iso <= 1.05 on every
+    record) and the acceleration line (mean J4_iso <= 1.25 x the best constant's)."""
+    rs = by[n]
+    c = mean.get(best_constant, math.inf)
+    out = {"rl_le_best_constant": mean[n] <= c,
+           "rl_le_every_classical": all(mean[n] <= mean[k] for k in classical),
+           "rl_worst_J1_iso": max(r["J1_iso"] for r in rs),
+           "rl_mean_J4_iso": float(np.mean([r.get("J4_iso", math.nan) for r in rs]))}  # fmt: skip
+    out["rl_J1_iso_le_105_every_record"] = out["rl_worst_J1_iso"] <= 1.05
+    if best_constant in by:
+        j4c = float(np.mean([r.get("J4_iso", math.nan) for r in by[best_constant]]))
+        out["best_constant_mean_J4_iso"] = j4c
+        out["rl_J4_iso_le_125_best_constant"] = out["rl_mean_J4_iso"] <= 1.25 * j4c
+    oracle = next((k for k in by if k.startswith("oracle_constant")), None)
+    if oracle is not None and math.isfinite(c):
+        line = c - (c - mean[oracle]) / 3.0
+        out["stretch_line"] = line
+        out["rl_le_stretch"] = mean[n] <= line
+    return out

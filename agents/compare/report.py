@@ -50,12 +50,25 @@ def goals_text(goals: dict) -> str:
              f"  abutment force <= 1/2 hinged every record: {ok(g['force_le_half_hinged_every_record'])}"
              f"  (worst F/F_hinged {g['worst_force_over_hinged']:.3f})",
              f"  better than the best constant level ({goals['best_constant']}, score "
-             f"{goals['best_constant_score']:.4f}): {ok(g['better_than_best_constant'])}"]  # fmt: skip
+             f"{goals['best_constant_score']:.4f}): {ok(g['better_than_best_constant'])} "
+             "(point estimates; see the paired interval above)"]  # fmt: skip
     if goals["rl_evaluated"]:
         rl = {n: v for n, v in goals["candidates"].items() if "rl_ge_best_semi_active" in v}
         for n, v in rl.items():
             lines.append(f"  {n} >= best semi-active ({goals['best_classical']}): "
                          f"{ok(v['rl_ge_best_semi_active'])} (score {v['mean_score']:.4f})")
+            if "rl_le_best_constant" in v:
+                lines.append(f"    seed mean <= best constant: {ok(v['rl_le_best_constant'])}; <= every "
+                             f"classical law: {ok(v['rl_le_every_classical'])}")
+                if "rl_le_stretch" in v:
+                    lines.append(f"    stretch (<= {v['stretch_line']:.4f}, a third of the way to the "
+                                 f"oracle constant): {ok(v['rl_le_stretch'])}")
+                lines.append(f"    seed-mean J1_iso <= 1.05 on every record: "
+                             f"{ok(v['rl_J1_iso_le_105_every_record'])} (worst {v['rl_worst_J1_iso']:.3f})")
+                if "rl_J4_iso_le_125_best_constant" in v:
+                    lines.append(f"    mean J4_iso <= 1.25 x the best constant's: "
+                                 f"{ok(v['rl_J4_iso_le_125_best_constant'])} ({v['rl_mean_J4_iso']:.3f} "
+                                 f"vs {v['best_constant_mean_J4_iso']:.3f})")
     else:
         lines.append("  RL at least as good as the best semi-active: NOT EVALUATED (no RL policy)")
     return "\n".join(lines)

@@ -64,13 +64,15 @@ def rl_runs(paths: list[str], log=print, strict: bool = False, fast: bool = True
                 raise UsageError(f"--rl {p!r} cannot be loaded: {type(exc).__name__}: {exc}") from exc
             log(f"warning: cannot load {p}: {exc!r}; skipped")
             continue
-        cfg_path = (path if path.is_dir() else path.parent) / "config.json"
+        base = path if path.is_dir() else path.parent
+        # the run folder: the model's own, or its parent for best_model/ and checkpoints/
+        run_dir = next((d for d in (base, base.parent) if (d / "config.json").is_file()), base)
+        cfg_path = run_dir / "config.json"
         cfg = json.loads(cfg_path.read_text()) if cfg_path.is_file() else {}
         env_id = cfg.get("env") or cfg.get("env_id") or DEV
         kw = {k: v for k, v in (cfg.get("env_kwargs") or {}).items() if k not in _SKIP_KWARGS}
         stem = path.name if path.is_dir() or path.stem in ("model", "best_model") else path.stem
-        base = path if path.is_dir() else path.parent
-        label = stem if stem not in ("model", "best_model") else base.name
+        label = stem if stem not in ("model", "best_model") else run_dir.name
         agent = agent_dir or re.sub(r"[_-]?seed[_-]?\d+", "", label, flags=re.I) or label
         name = f"rl:{agent}:{label}" if label != agent else f"rl:{agent}:{len(groups.get(agent, []))}"
         groups.setdefault(agent, []).append(name)
