@@ -71,8 +71,8 @@ def rl_runs(paths: list[str], log=print, strict: bool = False, fast: bool = True
         cfg = json.loads(cfg_path.read_text()) if cfg_path.is_file() else {}
         env_id = cfg.get("env") or cfg.get("env_id") or DEV
         kw = {k: v for k, v in (cfg.get("env_kwargs") or {}).items() if k not in _SKIP_KWARGS}
-        stem = path.name if path.is_dir() or path.stem in ("model", "best_model") else path.stem
-        label = stem if stem not in ("model", "best_model") else run_dir.name
+        stem = path.name if path.is_dir() else path.stem
+        label = run_dir.name if stem in ("model", "best_model") else stem
         agent = agent_dir or re.sub(r"[_-]?seed[_-]?\d+", "", label, flags=re.I) or label
         name = f"rl:{agent}:{label}" if label != agent else f"rl:{agent}:{len(groups.get(agent, []))}"
         groups.setdefault(agent, []).append(name)
