@@ -22,7 +22,8 @@ fpb_env/FPBBridge-v0:
 # v1 (benchmark reward: the undiscounted return is minus the score), native vector env of 16
 # sub-envs; motions as in ppo.yml's v1 entry. A starting point, not tuned.
 fpb_env/FPBBridge-v1: &sac_v1
-  n_timesteps: !!float 2e6
+  # the env settings and the log-level map of ppo.yml's v1 key (see its comments); 300k steps
+  n_timesteps: !!float 3e5
   policy: MlpPolicy
   n_envs: 16
   normalize: "dict(norm_obs=True, norm_reward=False)"
@@ -38,13 +39,22 @@ fpb_env/FPBBridge-v1: &sac_v1
   # gSDE with a small initial std: low, state-dependent exploration
   use_sde: True
   policy_kwargs: "dict(log_std_init=-3, net_arch=[64, 64])"
+  env_wrapper:
+    - agents.action_maps.LogLevelAction:
+        center: 0.11
+        decades: 1.0
   env_kwargs:
     ground_motions:
       mix: [farfield-train, synthetic]
       p: [0.5, 0.5]
+    control_dt: 0.1
+    tail_duration: 2.0
+    displacement_capacity: .inf
 
 fpb_env/FPBBridgeFriction-v1:
   <<: *sac_v1
+  env_wrapper: null            # the log-level anchor is the abutment device's
 
 fpb_env/FPBBridgeCombined-v1:
   <<: *sac_v1
+  env_wrapper: null
