@@ -10,7 +10,8 @@ folder or one YAML file, e.g. ``agents/hyperparams/ppo_fs.yml``), overridden by
 
 Training envs (``--vec-env``):
 
-* ``native`` (the default for fpb_env ids without an ``env_wrapper``): the native vector env
+* ``native`` (the default for fpb_env ids whose ``env_wrapper`` holds at most action maps,
+  :mod:`agents.action_maps`, which wrap the ``VecEnv`` in every mode): the native vector env
   through the SB3 adapter (``fpb_env.envs.sb3_vec.make_sb3_vec_env``: the id's kwargs and
   ``max_episode_steps``, as ``gymnasium.make_vec(id, vectorization_mode="vector_entry_point")``),
   all ``n_envs`` bridges stepped in one compiled call; :class:`agents.rl.VecEpisodePeaks` puts
