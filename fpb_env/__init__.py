@@ -14,6 +14,7 @@ from .model.modal import ModalResult, modal_analysis
 from .model.presets import paper_bridge
 from .motion.ground_motion import GroundMotion
 from .motion.records import load_record
+from .motion.shipped import load_paper_record, paper_records_dir
 from .sim.batch import BatchStepper
 from .sim.results import SimulationResult
 from .sim.simulator import Stepper, simulate
@@ -25,7 +26,8 @@ __all__ = [
     "Abutment", "BatchStepper", "Bearing", "BridgeSpec", "ContinuousSystem", "CoulombFriction", "Damping",
     "DiscreteSystem", "FrictionElement", "GroundMotion", "MemberSection", "ModalResult",
     "MokhaFriction", "SimulationResult", "Stepper", "StructuralModel", "assemble",
-    "continuous_system", "discretize", "load_record", "modal_analysis", "paper_bridge", "simulate",
+    "continuous_system", "discretize", "load_paper_record", "load_record", "modal_analysis", "paper_bridge",
+    "paper_records_dir", "simulate",
 ]  # fmt: skip
 
 from .registration import register_envs  # noqa: E402

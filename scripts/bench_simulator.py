@@ -2,7 +2,7 @@
 
 The paper's bridge under the 50 s Kobe record at dt = 0.005 s (10,000 steps), each configuration
 and shear-balance method, with the paper mesh (one element per member) and with four elements
-per member. Reads ../shared/records/kobe_1995_jma_ns.txt if present, else a synthetic 50 s motion.
+per member. The Kobe record is the one shipped with the package (``fpb_env.load_paper_record``).
 
     python scripts/bench_simulator.py [--repeat 7] [--json out.json]
 """
@@ -19,18 +19,11 @@ import numpy as np
 
 import fpb_env
 from fpb_env import GroundMotion, Stepper, paper_bridge, simulate
-from fpb_env.units import STANDARD_GRAVITY
-
-KOBE = Path(__file__).resolve().parents[2] / "shared" / "records" / "kobe_1995_jma_ns.txt"
 
 
 def kobe() -> GroundMotion:
-    """The Kobe record (JMA N-S) from ../shared/records, or a synthetic stand-in without it."""
-    if KOBE.exists():
-        return GroundMotion(np.loadtxt(KOBE) * STANDARD_GRAVITY, 0.01, "kobe_1995_jma_ns")
-    from fpb_env.motion.synthetic import kanai_tajimi
-
-    return kanai_tajimi(np.random.default_rng(0), pga_g=0.83, duration=50.0, dt=0.01)
+    """The Kobe record (JMA N-S), shipped with the package."""
+    return fpb_env.load_paper_record("kobe")
 
 
 def bench(bridge, gm: GroundMotion, dt: float, method: str, repeat: int) -> dict:

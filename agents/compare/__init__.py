@@ -1,6 +1,6 @@
 """``fpb-env compare``: every controller on the same test records and seeds, J1-J10, goal checks.
 
-    fpb-env compare --records ../shared/records --fema nearfield --out /tmp/compare
+    fpb-env compare --records --fema nearfield --out /tmp/compare
     fpb-env compare                     # short run on built-in synthetic motions (< 1 min)
 
 Controllers: the conventional bridge (a simulated baseline, no device), the isolated and hinged
@@ -11,9 +11,12 @@ paths differing only by a ``seed<k>`` part are seeds of one agent, reported as t
 seeds with min/max/std). Each tuned controller's parameters and the best constant level are
 chosen by :func:`agents.evaluation.tune` on the **training suite** (synthetic Clough-Penzien
 motions + the FEMA P695 far-field set; never a test record), cached in ``tuned.json``
-(reuse with ``--tuned FILE``). Test records: the paper's three (``fpb_env.analysis.paper.paper_records``
-of a ``--records`` folder holding them: El Centro at time factor 0.5, Kobe, Mexico), the FEMA
-P695 near-field set (``--fema nearfield``) and the records of any other ``--records`` folder.
+(reuse with ``--tuned FILE``). Test records: the paper's three (``fpb_env.analysis.paper.paper_records``:
+El Centro at time factor 0.5, Kobe, Mexico; ``--records`` with no folder takes the ones shipped with
+the package, ``--records DIR`` those of a folder holding all three), the FEMA P695 near-field set
+(``--fema nearfield``) and the records of any other ``--records`` folder. With no ``--records`` and
+no ``--fema``, the short run on synthetic motions. Relative paths, the default ``models/`` of the
+RL runs included, are relative to the current directory.
 
 Criteria: :mod:`fpb_env.analysis.metrics` (J1-J8 normalised by the conventional, ``_conv``, and by the
 isolated bridge, ``_iso``; J9 abutment force / W; J10 device dissipation / input energy) and

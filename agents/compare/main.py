@@ -51,7 +51,8 @@ def parse(argv):
     """The options of ``fpb-env compare`` (a leading ``--`` is dropped)."""
     p = argparse.ArgumentParser(prog="fpb-env compare", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--records", nargs="+", default=None, help="record folder(s)")
+    p.add_argument("--records", nargs="*", default=None, metavar="DIR",
+                   help="record folder(s); with no folder, the paper's three records shipped with the package")
     p.add_argument("--all-files", action="store_true",
                    help="with the paper's folder, also its other record files")
     p.add_argument("--fema", choices=("nearfield", "nearfield_pulse", "nearfield_no_pulse"))

@@ -22,6 +22,7 @@ import numpy as np
 
 from fpb_env.analysis.metrics import normalise
 from fpb_env.analysis.paper import PAPER_RECORD_FILES, paper_records
+from fpb_env.motion.shipped import paper_records_dir
 
 from .. import evaluation as ev
 from ..adaptive import IntensityRatchet
@@ -103,7 +104,8 @@ def training_suite(quick: bool, fema: bool = True, log=print) -> list:
 def test_sets(args, log=print) -> list[tuple[str, list]]:
     """``[(set name, records)]`` from ``--records``/``--fema``; synthetic if neither."""
     sets: list[tuple[str, list]] = []
-    for d in args.records or []:
+    folders = args.records or ([paper_records_dir()] if args.records == [] else [])  # `--records` alone
+    for d in folders:
         folder = Path(d)
         if all((folder / f).exists() for f in PAPER_RECORD_FILES.values()):
             sets.append(("paper", list(paper_records(folder).values())))

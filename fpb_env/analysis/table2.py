@@ -5,13 +5,18 @@ M [kN-m], D [cm], AR [kN]. Table keys: record (``el_centro``, ``kobe``, ``mexico
 configuration (``conventional``, ``isolated``, ``hinged``), then quantity (``VP1`` ... ``AR``).
 
 El Centro: the paper's column is reproduced only with the 0.02 s samples applied at 0.01 s
-(``el_centro_time_factor=0.5``, the record compressed 2x in time; see shared/paper/README.md).
+(``el_centro_time_factor=0.5``, the record compressed 2x in time; see docs/paper.md).
 Kobe and Mexico are used on their true time bases.
+
+The records and the paper's Table II values ship with the package (``fpb_env/data/records`` and
+``fpb_env/data/paper/table2_paper.json``); a records folder replaces the shipped records of the
+same name (:func:`fpb_env.motion.shipped.paper_record_path`).
 """
 
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -20,14 +25,12 @@ import numpy as np
 
 from ..model.presets import W_SUPERSTRUCTURE, paper_bridge
 from ..motion.ground_motion import GroundMotion
+from ..model.assembly import assemble
 from ..motion.records import load_record
-from ..sim.simulator import simulate
+from ..motion.shipped import PAPER_RECORD_FILES, paper_data_dir, paper_record_path
+from ..sim.limits import format_bytes, max_bytes
+from ..sim.simulator import bytes_per_step, simulate
 
-PAPER_RECORD_FILES = {
-    "el_centro": "elcentro_1940_ns.txt",
-    "kobe": "kobe_1995_jma_ns.txt",
-    "mexico": "mexico_1985_sct1_ew.txt",
-}
 RECORD_TITLES = {"el_centro": "El Centro", "kobe": "Kobe", "mexico": "Mexico"}
 CONFIGURATIONS = ("conventional", "isolated", "hinged")
 CONFIG_TITLES = {
@@ -43,39 +46,107 @@ Progress = Callable[[str], None] | None
 
 
 def paper_records(
-    records_dir: str | Path, el_centro_time_factor: float = EL_CENTRO_TIME_FACTOR
+    records_dir: str | Path | None = None, el_centro_time_factor: float = EL_CENTRO_TIME_FACTOR
 ) -> dict[str, GroundMotion]:
-    """The paper's three records from a records folder, on the paper's time bases.
+    """The paper's three records, on the paper's time bases.
 
-    El Centro is applied with its time scaled by ``el_centro_time_factor`` (0.5: the paper's
-    use; 1.0: the true time base); Kobe and Mexico unscaled on their own time bases.
+    Parameters
+    ----------
+    records_dir : str or Path, optional
+        A folder whose files replace the shipped records of the same name (None: the shipped
+        records, ``fpb_env/data/records``).
+    el_centro_time_factor : float
+        El Centro's time is scaled by it (0.5: the paper's use; 1.0: the true time base) [-];
+        Kobe and Mexico are unscaled on their own time bases.
+
+    Returns
+    -------
+    dict
+        ``{"el_centro", "kobe", "mexico"}`` -> ``GroundMotion`` [m/s^2]; ``metadata["file"]`` says
+        which file each came from.
     """
-    folder = Path(records_dir)
     out = {}
-    for key, fname in PAPER_RECORD_FILES.items():
-        path = folder / fname
-        if not path.exists():
-            raise FileNotFoundError(f"paper record {key!r} not found: {path}")
-        gm = load_record(path)
+    for key in PAPER_RECORD_FILES:
+        gm = load_record(paper_record_path(key, records_dir))
         if key == "el_centro" and el_centro_time_factor != 1.0:
             gm = gm.time_scaled(el_centro_time_factor)
         out[key] = gm
     return out
 
 
-def paper_table_path(records_dir: str | Path) -> Path:
-    """Default location of Table II: ``<records_dir>/../paper/table2_paper.json``."""
+def paper_table_path(records_dir: str | Path | None = None) -> Path:
+    """The paper's Table II values: the shipped ``fpb_env/data/paper/table2_paper.json``.
+
+    ``records_dir`` (kept for the old callers) gives the old location instead,
+    ``<records_dir>/../paper/table2_paper.json``.
+    """
+    if records_dir is None:
+        return paper_data_dir() / "paper" / "table2_paper.json"
     return Path(records_dir).resolve().parent / "paper" / "table2_paper.json"
 
 
-def load_paper_table2(path: str | Path) -> dict:
-    """The paper's Table II from ``table2_paper.json`` (``_comment`` keys dropped)."""
-    data = json.loads(Path(path).read_text())
+def load_paper_table2(path: str | Path | None = None) -> dict:
+    """The paper's Table II, ``{record: {configuration: {quantity: value}}}`` (V kN, M kN-m, D cm, AR kN).
+
+    ``path``: a ``table2_paper.json`` (default: the shipped one, transcribed from Wang, Chung &
+    Liao 1998, Table II); its ``_comment``, ``_citation`` and ``_source`` keys are dropped.
+    """
+    data = json.loads(Path(paper_table_path() if path is None else path).read_text())
     return {
         r: {c: {q: float(v) for q, v in cols.items()} for c, cols in cfg.items()}
         for r, cfg in data.items()
         if not r.startswith("_")
     }
+
+
+def check_dt(dt: Any, motions: dict[str, GroundMotion], duration: float | None = None,
+             configurations: Iterable[str] = CONFIGURATIONS) -> float:  # fmt: skip
+    """``dt`` as a float if every run of ``motions`` x ``configurations`` can use it, else ValueError.
+
+    The lower bound is the memory budget of :func:`~fpb_env.sim.simulator.simulate`
+    (:func:`fpb_env.sim.limits.max_bytes`, 4 GiB unless ``FPB_ENV_MAX_BYTES`` says otherwise):
+    below it the longest run's histories would not fit, so the message gives the smallest dt that
+    fits. Checked before any run, so that a command refuses before any work.
+
+    Parameters
+    ----------
+    dt : float
+        Time step [s].
+    motions : dict
+        The records to run (``GroundMotion``).
+    duration : float, optional
+        Cap of each run [s] (None: the whole record).
+    configurations : iterable of str
+        The bridges run on each record.
+
+    Returns
+    -------
+    float
+        ``dt`` [s].
+    """
+    if isinstance(dt, bool) or not isinstance(dt, int | float) or not math.isfinite(dt) or dt <= 0.0:
+        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    dt = float(dt)
+    # the per-step bytes of simulate's buffers (sim.simulator.simulate): its stepper's and its
+    # result's histories, and the time and ground-acceleration arrays
+    per_step = 0
+    for cfg in configurations:
+        model = assemble(paper_bridge(cfg))
+        per_step = max(per_step, 2 * bytes_per_step(2 * model.n_dof, model.n_friction) + 8 * (3 + model.n_friction))
+    key, gm = max(motions.items(), key=lambda kv: kv[1].duration)
+    T = gm.duration if duration is None else min(float(duration), gm.duration)
+    limit = max_bytes()
+    min_dt = T * per_step / limit
+    if dt < min_dt:
+        raise ValueError(
+            f"dt must be at least {min_dt:.3g} s, got {dt!r}: below it the longest run ({key}, {T:g} s) "
+            f"would need {format_bytes(T / dt * per_step)} of histories, over simulate's memory budget of "
+            f"{format_bytes(limit)} (raise it with FPB_ENV_MAX_BYTES, e.g. FPB_ENV_MAX_BYTES=16G)"
+        )
+    shortest = min(gm.duration if duration is None else min(float(duration), gm.duration) for gm in motions.values())
+    if dt >= shortest:
+        raise ValueError(f"dt must be shorter than the shortest run ({shortest:g} s), got {dt!r}")
+    return dt
 
 
 def table_entries(result) -> dict[str, float]:
@@ -121,11 +192,10 @@ def table2(
 ) -> dict[str, dict[str, dict[str, float]]]:
     """Our Table II: ``{record: {configuration: {quantity: value}}}`` in the paper's units.
 
-    The records come from ``records_dir`` (via :func:`paper_records`) or ``motions``.
+    The records are ``motions``, else :func:`paper_records` of ``records_dir`` (None: the
+    shipped records).
     """
     if motions is None:
-        if records_dir is None:
-            raise ValueError("give records_dir or motions")
         motions = paper_records(records_dir, el_centro_time_factor)
     runs = run_configurations(motions, dt, duration, CONFIGURATIONS, progress, **overrides)
     return {r: {c: table_entries(res) for c, res in cfg.items()} for r, cfg in runs.items()}

@@ -30,9 +30,9 @@ average is recorded:
         [--skip opensees,viaduct,...]
 
 ``--quick`` (seconds, for the smoke test): short records, Kobe isolated only over the first 15 s
-in section 2, fewer sizes. The records are read from ../shared/records (the paper's Kobe JMA N-S,
-El Centro N-S applied at 0.01 s as the paper did, Mexico SCT1 E-W; ``--records DIR``
-reads them from another folder).
+in section 2, fewer sizes. The records are the ones shipped with the package (the paper's Kobe JMA
+N-S, El Centro N-S applied at 0.01 s as the paper did, Mexico SCT1 E-W); with ``--records DIR``, a
+file of DIR replaces the shipped record of the same name.
 """
 
 from .run import main

@@ -12,8 +12,9 @@ import numpy as np
 import fpb_env
 from fpb_env import GroundMotion
 from fpb_env.motion.records import load_record
+from fpb_env.motion.shipped import paper_record_path, paper_records_dir
 
-DEFAULT_RECORDS = Path(__file__).resolve().parents[2].parent / "shared" / "records"
+DEFAULT_RECORDS = paper_records_dir()  # the records shipped with the package
 TABLE2_KEYS = ("VP1", "VP2", "MP1", "MP2", "DP1", "DP2", "DB1", "DB2", "AR")
 DTS = (0.02, 0.01, 0.005, 0.002, 0.001)
 NEWMARK_VARIANTS = (  # (label, regularisation, keyword arguments)
@@ -36,15 +37,14 @@ def best_of(fn, repeat: int) -> float:
 def records(quick: bool, folder: Path | None = None) -> dict[str, GroundMotion]:
     """The paper's records as used in Table II (El Centro's 0.02 s samples applied at 0.01 s).
 
-    ``folder`` holds them (default: ``../shared/records`` beside the repository).
+    ``folder``'s files replace the shipped records of the same name (default: the shipped ones).
     """
-    folder = DEFAULT_RECORDS if folder is None else Path(folder)
-    kobe = load_record(folder / "kobe_1995_jma_ns.txt")
+    kobe = load_record(paper_record_path("kobe", folder))
     out = {"kobe": kobe}
     if not quick:
-        ec = load_record(folder / "elcentro_1940_ns.txt")
+        ec = load_record(paper_record_path("el_centro", folder))
         out["el_centro_as_paper"] = GroundMotion(ec.acceleration, 0.01, "elcentro_1940_ns@0.01s")
-        out["mexico"] = load_record(folder / "mexico_1985_sct1_ew.txt")
+        out["mexico"] = load_record(paper_record_path("mexico", folder))
     return out
 
 

@@ -29,7 +29,7 @@ def main(argv=None) -> dict | int:
     p.add_argument("--out", type=Path, default=None, help="write the results as JSON")
     p.add_argument("--overwrite", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--records", type=Path, default=DEFAULT_RECORDS,
-                   help="folder of the paper's records (default: ../shared/records of the repository)")
+                   help="folder whose files replace the shipped records of the same name (default: the shipped ones)")
     p.add_argument("--repeat", type=int, default=None, help="timing repeats (best of); 5, or 2 with --quick")
     p.add_argument("--ref-cache", type=Path, default=None, help="JSON cache of reference peaks (section 2)")
     p.add_argument(

@@ -1,7 +1,7 @@
 """Reproduce Figures 3-20 of Wang, Chung & Liao (1998) as PNGs, plus the study tables.
 
-    fpb-env reproduce figures --records ../shared/records --out /tmp/repro
-    fpb-env reproduce figures --records ../shared/records --out /tmp/q --quick
+    fpb-env reproduce figures --out /tmp/repro
+    fpb-env reproduce figures --out /tmp/q --quick
 
 (``python scripts/reproduce_figures.py ...`` is the same command.)
 
@@ -18,6 +18,10 @@
 
 Writes the PNGs, ``harmonic.json``, ``studies.json`` and ``studies.md`` in ``--out`` (names
 with ``_quick`` under ``--quick``); refuses to overwrite existing files unless ``--overwrite``.
+
+The three records ship with the package (fpb_env/data/records); with ``--records DIR``, a file of
+DIR replaces the shipped record of the same name. Relative paths are relative to the current
+directory, as for every command (``models/`` included).
 """
 
 from __future__ import annotations
@@ -176,7 +180,9 @@ def main(argv=None) -> int:
     """The command ``fpb-env reproduce figures``; returns the exit status."""
     fmt = argparse.RawDescriptionHelpFormatter
     ap = argparse.ArgumentParser(prog="fpb-env reproduce figures", description=__doc__, formatter_class=fmt)
-    ap.add_argument("--records", type=Path, default=Path("../shared/records"), help="records")
+    ap.add_argument("--records", type=Path, default=None, metavar="DIR",
+                    help="folder whose files replace the shipped records of the same name "
+                         "(default: the records shipped with the package)")
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument(
         "--quick", action="store_true", help="short records and few cycles (NOT comparable)"
@@ -187,8 +193,10 @@ def main(argv=None) -> int:
     outputs = output_files(args.out, sfx)
     try:
         check_output_dir(args.out, "--out")
-        check_input_dir(args.records, "--records")
-    except UsageError as exc:
+        if args.records is not None:
+            check_input_dir(args.records, "--records")
+        motions = paper.paper_records(args.records)
+    except (UsageError, ValueError, OSError) as exc:
         return fail(exc)
     existing = paper.check_writable(outputs, args.overwrite)
     if existing:
@@ -199,7 +207,6 @@ def main(argv=None) -> int:
         )
         return 2
     duration = QUICK_SECONDS if args.quick else None
-    motions = paper.paper_records(args.records)
     args.out.mkdir(parents=True, exist_ok=True)
     try:
         _plt()

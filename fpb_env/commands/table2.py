@@ -1,15 +1,20 @@
 """Reproduce Table II of Wang, Chung & Liao (1998): nine runs, ours beside the paper's.
 
-    fpb-env reproduce table2 --records ../shared/records --out /tmp/repro
-    fpb-env reproduce table2 --records ../shared/records --out /tmp/q --quick
+    fpb-env reproduce table2 --out /tmp/repro
+    fpb-env reproduce table2 --out /tmp/q --quick
 
 (``python scripts/reproduce_table2.py ...`` is the same command.)
 
 El Centro is applied as the paper applied it (its 0.02 s samples at 0.01 s, time factor 0.5)
 for the 75-entry score, and also on its true time base (reported separately, not scored).
 Writes ``table2.json`` and ``table2.md`` (``table2_quick.*`` with ``--quick``) in ``--out``;
-refuses to overwrite existing files unless ``--overwrite``. The folders are checked before
-anything runs.
+refuses to overwrite existing files unless ``--overwrite``. The folders and --dt are checked
+before anything runs.
+
+The three records and the paper's Table II values ship with the package (fpb_env/data); with
+``--records DIR``, a file of DIR replaces the shipped record of the same name (the others stay the
+shipped ones). Relative paths are relative to the current directory, as for every command
+(``models/`` included).
 """
 
 from __future__ import annotations
@@ -34,16 +39,21 @@ def parse_args(argv=None) -> argparse.Namespace:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     ap.add_argument(
-        "--records", type=Path, default=Path("../shared/records"), help="records folder"
+        "--records", type=Path, default=None, metavar="DIR",
+        help="folder whose files replace the shipped records of the same name "
+             "(default: the records shipped with the package)",
     )
     ap.add_argument("--out", type=Path, required=True, help="output folder")
     ap.add_argument(
         "--paper-table",
         type=Path,
         default=None,
-        help="table2_paper.json (default: <records>/../paper/table2_paper.json)",
+        help="table2_paper.json (default: the paper's values shipped with the package)",
     )
-    ap.add_argument("--dt", type=float, default=0.01, help="time step [s] (the paper's 0.01)")
+    ap.add_argument(
+        "--dt", type=float, default=0.01,
+        help="time step [s] (the paper's 0.01); at least the smallest that fits simulate's memory budget",
+    )
     ap.add_argument(
         "--quick",
         action="store_true",
@@ -60,9 +70,18 @@ def main(argv=None) -> int:
     outputs = [args.out / f"{stem}.json", args.out / f"{stem}.md"]
     try:
         check_output_dir(args.out, "--out")
-        check_input_dir(args.records, "--records")
-        table_path = check_input_file(args.paper_table or paper.paper_table_path(args.records), "--paper-table")
-    except UsageError as exc:
+        if args.records is not None:
+            check_input_dir(args.records, "--records")
+        table_path = check_input_file(args.paper_table or paper.paper_table_path(), "--paper-table")
+        duration = QUICK_SECONDS if args.quick else None
+        motions = paper.paper_records(args.records, paper.EL_CENTRO_TIME_FACTOR)
+        true_ec = paper.paper_records(args.records, 1.0)["el_centro"]
+        paper_t2 = paper.load_paper_table2(table_path)
+        try:
+            paper.check_dt(args.dt, {**motions, "el_centro (true time base)": true_ec}, duration)
+        except ValueError as exc:
+            raise UsageError(f"--dt {args.dt!r}: {exc}") from None
+    except (UsageError, ValueError, OSError, KeyError) as exc:
         return fail(exc)
     existing = paper.check_writable(outputs, args.overwrite)
     if existing:
@@ -71,10 +90,8 @@ def main(argv=None) -> int:
             file=sys.stderr,
         )
         return 2
-    paper_t2 = paper.load_paper_table2(table_path)
-    duration = QUICK_SECONDS if args.quick else None
-    motions = paper.paper_records(args.records, paper.EL_CENTRO_TIME_FACTOR)
-    true_ec = paper.paper_records(args.records, 1.0)["el_centro"]
+    for key, gm in motions.items():
+        print(f"record {key}: {gm.metadata.get('file', gm.name)}", file=sys.stderr)
 
     t0 = time.perf_counter()
     with progress_bar(4 * len(paper.CONFIGURATIONS), "Table II runs", "run") as bar:
@@ -142,7 +159,7 @@ def main(argv=None) -> int:
         "dt_s": args.dt,
         "el_centro_time_factor": paper.EL_CENTRO_TIME_FACTOR,
         "records": {
-            k: {"name": m.name, "dt_applied_s": m.dt, "duration_s": m.duration}
+            k: {"name": m.name, "file": m.metadata.get("file"), "dt_applied_s": m.dt, "duration_s": m.duration}
             for k, m in motions.items()
         },
         "paper_table": str(table_path),
