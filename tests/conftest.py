@@ -7,15 +7,17 @@ acceleration [m/s^2]; ``dt`` step [s]; Table II keys VP [kN], MP [kN-m], DP/DB [
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from fpb_env import GroundMotion
+from fpb_env.analysis.table2 import load_paper_table2
 from fpb_env.model.assembly import FrictionElement, StructuralModel
+from fpb_env.motion.shipped import load_paper_record
 
+# the project's data folder beside the checkout: optional (the paper's three records and Table II
+# ship with the package); a test that needs more of it skips with its reason when it is absent
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 RECORDS = SHARED / "records"
 PAPER = SHARED / "paper"
@@ -31,14 +33,9 @@ def sdof_fpb(mu: float, R: float = 1.0, m: float = 1.0, g: float = 9.81, mu_min:
 
 
 def paper_record(name: str) -> GroundMotion:
-    """One of the paper's records from ../shared/records (skips if absent)."""
-    files = {"el_centro": ("elcentro_1940_ns.txt", 0.02), "kobe": ("kobe_1995_jma_ns.txt", 0.01),
-             "mexico": ("mexico_1985_sct1_ew.txt", 0.02)}  # fmt: skip
-    fname, dt = files[name]
-    path = RECORDS / fname
-    if not path.exists():
-        pytest.skip(f"{path} not available")
-    return GroundMotion(np.loadtxt(path) * G, dt, name)
+    """One of the paper's records (``"el_centro"``, ``"kobe"``, ``"mexico"``), shipped with the package."""
+    gm = load_paper_record(name)
+    return GroundMotion(gm.acceleration, gm.dt, name)
 
 
 @pytest.fixture(scope="session")
@@ -48,7 +45,5 @@ def kobe() -> GroundMotion:
 
 @pytest.fixture(scope="session")
 def table2_paper() -> dict:
-    path = PAPER / "table2_paper.json"
-    if not path.exists():
-        pytest.skip("table2_paper.json not available")
-    return json.loads(path.read_text())
+    """The paper's Table II, shipped with the package."""
+    return load_paper_table2()

@@ -1,6 +1,6 @@
 """The classical controllers: SB3 predict protocol, evaluate_policy, and physics sanity checks.
 
-Short synthetic records keep this fast; the El Centro check skips without ../shared/records.
+Short synthetic records keep this fast; the El Centro check uses the record shipped with the package.
 """
 
 from __future__ import annotations
@@ -160,14 +160,9 @@ def test_hinged_abutment_force_is_the_largest():
 
 
 def test_isolated_pier_shear_far_below_conventional_on_el_centro():
-    from pathlib import Path
-
     from fpb_env.analysis.paper import paper_records
 
-    folder = Path(__file__).resolve().parents[2] / "shared" / "records"
-    if not (folder / "elcentro_1940_ns.txt").exists():
-        pytest.skip(f"{folder} not available")
-    gm = paper_records(folder)["el_centro"].truncated(12.0)
+    gm = paper_records()["el_centro"].truncated(12.0)
     ref = references([gm], env_kwargs={"tail_duration": 1.0})[gm.name]
     assert ref["isolated"]["J1"] < 0.2 * ref["conventional"]["J1"]
     assert ref["hinged"]["J9"] > 0.3  # the hinged deck end carries a large abutment force

@@ -40,7 +40,8 @@ def synthetic_records(n: int, duration: float = 8.0) -> list[GroundMotion]:
 
 def shared_records(names: tuple[str, ...] | None = None) -> list[GroundMotion]:
     if not (RECORDS / "records.json").is_file():
-        pytest.skip("../shared/records not present")
+        pytest.skip("needs ../shared/records beside the checkout: all its records, beyond the paper's three "
+                    "shipped with the package")
     suite = load_folder(RECORDS, "*.txt")
     recs = list(suite)
     return recs if names is None else [gm for gm in recs if gm.name in names]

@@ -16,7 +16,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-RECORDS = ROOT.parent / "shared" / "records"
 HEAVY = ("torch", "stable_baselines3", "matplotlib", "ray")
 
 
@@ -69,22 +68,31 @@ def test_reproduce_and_bench_help_are_the_commands_own(tmp_path):
 # --- output paths checked before computing ----------------------------------------------------
 def test_reproduce_table2_out_under_a_file_is_refused_first(tmp_path, a_file):
     bad = str(a_file / "out")
-    _one_line_error(_run(tmp_path, "reproduce", "table2", "--records", str(RECORDS), "--out", bad, "--quick"),
-                    "--out", repr(bad))  # fmt: skip
+    _one_line_error(_run(tmp_path, "reproduce", "table2", "--out", bad, "--quick"), "--out", repr(bad))
     # the script wrapper is the same command
-    _one_line_error(_run(tmp_path, "--records", str(RECORDS), "--out", bad, "--quick",
-                         script="reproduce_table2.py"), "--out")  # fmt: skip
+    _one_line_error(_run(tmp_path, "--out", bad, "--quick", script="reproduce_table2.py"), "--out")
 
 
 def test_reproduce_figures_out_is_a_file(tmp_path, a_file):
-    _one_line_error(_run(tmp_path, "reproduce", "figures", "--records", str(RECORDS), "--out", str(a_file),
-                         "--quick"), "--out", repr(str(a_file)))  # fmt: skip
+    _one_line_error(_run(tmp_path, "reproduce", "figures", "--out", str(a_file), "--quick"), "--out",
+                    repr(str(a_file)))  # fmt: skip
 
 
 def test_reproduce_missing_records_folder(tmp_path):
     missing = str(tmp_path / "no_records")
     _one_line_error(_run(tmp_path, "reproduce", "table2", "--records", missing, "--out", str(tmp_path / "o")),
                     "--records", repr(missing))  # fmt: skip
+
+
+@pytest.mark.parametrize("dt, says", [("0", "positive number of seconds, got 0.0"),
+                                      ("nan", "positive number of seconds, got nan"),
+                                      ("-0.01", "positive number of seconds"),
+                                      ("1e-6", "memory budget"),  # Mexico, 163 s: ~96 GiB of histories
+                                      ("200", "shorter than the shortest run")])  # fmt: skip
+def test_reproduce_table2_bad_dt_is_refused_before_any_run(tmp_path, dt, says):
+    out = tmp_path / "o"
+    _one_line_error(_run(tmp_path, "reproduce", "table2", "--out", str(out), "--dt", dt), "--dt", says)
+    assert not out.exists()
 
 
 def test_simulate_json_under_a_file_is_refused_first(tmp_path, a_file):

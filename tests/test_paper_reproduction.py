@@ -1,7 +1,8 @@
 """Reproduction of the paper's Table II, its quoted findings and studies, and the two scripts.
 
-Needs ../shared (records and table2_paper.json); skipped without it. Table II is run once per
-module (nine runs at dt = 0.01 s, a few seconds); the script smoke runs use ``--quick``.
+The records and the paper's Table II are the ones shipped with the package (no ../shared needed).
+Table II is run once per module (nine runs at dt = 0.01 s, a few seconds); the script smoke runs
+use ``--quick``, with no ``--records`` (the shipped default).
 """
 
 from __future__ import annotations
@@ -16,25 +17,17 @@ import pytest
 
 from fpb_env import paper
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
-RECORDS = SHARED / "records"
-PAPER_TABLE = SHARED / "paper" / "table2_paper.json"
 REPO = Path(__file__).resolve().parents[1]
-
-pytestmark = pytest.mark.skipif(
-    not (RECORDS / paper.PAPER_RECORD_FILES["kobe"]).exists() or not PAPER_TABLE.exists(),
-    reason="../shared/records or ../shared/paper/table2_paper.json not available",
-)
 
 
 @pytest.fixture(scope="module")
 def paper_t2() -> dict:
-    return paper.load_paper_table2(PAPER_TABLE)
+    return paper.load_paper_table2()
 
 
 @pytest.fixture(scope="module")
 def ours() -> dict:
-    return paper.table2(RECORDS, dt=0.01)
+    return paper.table2(dt=0.01)
 
 
 @pytest.fixture(scope="module")
@@ -44,16 +37,16 @@ def comparison(ours, paper_t2) -> dict:
 
 # --- records --------------------------------------------------------------------------------
 def test_paper_records_time_bases():
-    m = paper.paper_records(RECORDS)
+    m = paper.paper_records()
     assert set(m) == {"el_centro", "kobe", "mexico"}
     assert m["el_centro"].dt == pytest.approx(0.01)  # 0.02 s samples applied at 0.01 s
     assert m["kobe"].dt == pytest.approx(0.01)
     assert m["mexico"].dt == pytest.approx(0.02)
     assert m["el_centro"].pga_g == pytest.approx(0.349, abs=0.002)
-    true = paper.paper_records(RECORDS, el_centro_time_factor=1.0)["el_centro"]
+    true = paper.paper_records(el_centro_time_factor=1.0)["el_centro"]
     assert true.dt == pytest.approx(0.02)
     assert true.duration == pytest.approx(2 * m["el_centro"].duration)
-    assert paper.paper_table_path(RECORDS) == PAPER_TABLE.resolve()
+    assert paper.paper_table_path().is_file()
 
 
 def test_compare_table2_of_the_paper_with_itself(paper_t2):
@@ -111,7 +104,7 @@ def test_findings_report_failures():
 
 # --- the abutment-flexibility study ---------------------------------------------------------
 def test_gamma_study_deck_displacement_grows_kobe():
-    kobe = paper.paper_records(RECORDS)["kobe"]
+    kobe = paper.paper_records()["kobe"]
     s = paper.abutment_flexibility_study(kobe)
     assert s["gamma"] == [1.0, 2.0, 5.0, 10.0, math.inf]
     assert all(s["normalised"][q][-1] == pytest.approx(1.0) for q in paper.STUDY_QUANTITIES)
@@ -122,7 +115,7 @@ def test_gamma_study_deck_displacement_grows_kobe():
 
 # --- the scripts ----------------------------------------------------------------------------
 def _run(script: str, out: Path, *extra: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, f"scripts/{script}", "--records", str(RECORDS), "--out", str(out)]
+    cmd = [sys.executable, f"scripts/{script}", "--out", str(out)]
     return subprocess.run(
         [*cmd, "--quick", *extra], cwd=REPO, capture_output=True, text=True, timeout=300
     )

@@ -20,13 +20,15 @@ from fpb_env.motion.records import (
     save_single_column,
     unit_factor,
 )
+from fpb_env.motion.shipped import paper_records_dir
 from fpb_env.motion.suites import GroundMotionSuite, load_fema_p695, load_folder
 from fpb_env.motion.synthetic import default_motion
 from fpb_env.units import STANDARD_GRAVITY as G
 
 SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "records"
 needs_shared = pytest.mark.skipif(
-    not (SHARED / "records.json").is_file(), reason="shared records folder not present"
+    not (SHARED / "records.json").is_file(),
+    reason="needs ../shared/records (records beyond the three shipped with the package) beside the checkout",
 )
 
 
@@ -83,9 +85,8 @@ def test_txt_matches_records_json(entry):
     assert gm.metadata["file"] == str(SHARED / entry["file"])
 
 
-@needs_shared
 def test_elcentro_paper_record():
-    gm = load_record(SHARED / "elcentro_1940_ns.txt")
+    gm = load_record(paper_records_dir() / "elcentro_1940_ns.txt")
     assert round(gm.pga_g, 4) == 0.3487
     assert gm.dt == 0.02 and gm.n_samples == 2688
     assert gm.metadata["role"] == "paper_table_II"

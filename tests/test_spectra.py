@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import pathlib
-
 import numpy as np
 import pytest
 from scipy import signal
@@ -12,8 +10,6 @@ from fpb_env.motion.ground_motion import GroundMotion
 from fpb_env.motion.spectra import oscillator_displacement, response_spectrum
 from fpb_env.motion.synthetic import default_motion, harmonic
 from fpb_env.units import STANDARD_GRAVITY as G
-
-SHARED = pathlib.Path(__file__).resolve().parents[2] / "shared" / "records"
 
 
 def test_step_acceleration_peak_is_twice_static():
@@ -80,10 +76,9 @@ def test_validation():
         oscillator_displacement(gm, [0.0])
 
 
-@pytest.mark.skipif(not (SHARED / "kobe_1995_jma_ns.txt").is_file(), reason="no shared records")
 def test_kobe_psa_at_half_second():
-    from fpb_env.motion.records import load_single_column
+    from fpb_env.motion.shipped import load_paper_record
 
-    gm = load_single_column(SHARED / "kobe_1995_jma_ns.txt")
+    gm = load_paper_record("kobe")
     rs = response_spectrum(gm, [0.5])
     assert rs.sa_g[0] == pytest.approx(2.1, abs=0.1)  # records.json notes: "PSA ~2.1 g at 0.5 s"
