@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from ..model.assembly import assemble
 from ..model.presets import W_SUPERSTRUCTURE, paper_bridge
 from ..motion.ground_motion import GroundMotion
-from ..model.assembly import assemble
 from ..motion.records import load_record
 from ..motion.shipped import PAPER_RECORD_FILES, paper_data_dir, paper_record_path
 from ..sim.limits import format_bytes, max_bytes
