@@ -13,6 +13,10 @@ Formats:
   ``# units: g (...)``, ``# npts: 2688``, ``# name: ...``), then one value per line.
 * Two columns (:func:`load_two_column`): time [s] and acceleration, whitespace or comma separated.
 
+Every loader checks the file's size first: over ``DEFAULT_MAX_FILE_BYTES`` (1 GiB) it is refused
+unless ``max_bytes=`` allows it; files over 32 MiB report their progress on stderr. The values of
+a single-column file are streamed (memory: the float64 result, not a list of lines).
+
 A ``records.json`` next to a file (key ``records``: entries with ``file``, ``original_file``,
 ``dt``, ``units``, ``name``, ...) supplies dt/units and descriptive metadata. Malformed input
 raises ``ValueError`` naming the file and, where there is one, the line; nothing is guessed.
@@ -20,18 +24,22 @@ raises ``ValueError`` naming the file and, where there is one, the line; nothing
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import re
+from array import array
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..units import STANDARD_GRAVITY
+from ._reading import DEFAULT_MAX_FILE_BYTES, check_file, read_single_column
 from .ground_motion import GroundMotion
 
 __all__ = [
+    "DEFAULT_MAX_FILE_BYTES",
     "load_at2",
     "load_record",
     "load_single_column",
@@ -87,9 +95,8 @@ def _where(path: Path, line: int | None = None) -> str:
     return f"{path}, line {line}" if line is not None else str(path)
 
 
-def _read_lines(path: Path) -> list[str]:
-    if not path.is_file():
-        raise FileNotFoundError(f"no such record file: {path}")
+def _read_lines(path: Path, max_bytes: int | None = None) -> list[str]:
+    check_file(path, max_bytes)
     text = path.read_text(encoding="utf-8", errors="replace")
     if not text.strip():
         raise ValueError(f"{path}: the file is empty")
@@ -163,11 +170,15 @@ def _agree(what: str, path: Path, sources: dict[str, Any], same) -> Any:
     return first
 
 
-def _parse_header(lines: list[str], path: Path) -> tuple[dict[str, tuple[str, int]], list[str]]:
-    """``# key: value`` lines -> {key: (value, line number)} and the raw header lines."""
+def _parse_header(lines: list[str], path: Path, numbers: list[int] | None = None
+                  ) -> tuple[dict[str, tuple[str, int]], list[str]]:  # fmt: skip
+    """``# key: value`` lines -> {key: (value, line number)} and the raw header lines.
+
+    ``numbers``: the line numbers of ``lines`` when they are not the whole file from line 1.
+    """
     header: dict[str, tuple[str, int]] = {}
     raw: list[str] = []
-    for i, line in enumerate(lines, start=1):
+    for i, line in zip(numbers or range(1, len(lines) + 1), lines, strict=True):
         s = line.strip()
         if not s.startswith("#"):
             continue
@@ -180,7 +191,8 @@ def _parse_header(lines: list[str], path: Path) -> tuple[dict[str, tuple[str, in
 
 
 def load_single_column(
-    path: str | Path, dt: float | None = None, units: str | None = None
+    path: str | Path, dt: float | None = None, units: str | None = None, *,
+    max_bytes: int | None = None, progress: bool | None = None,
 ) -> GroundMotion:
     """Load a one-value-per-line record with ``#`` header lines.
 
@@ -193,6 +205,10 @@ def load_single_column(
     units : str, optional
         Units of the values (see :func:`unit_factor`); else from the ``# units:`` header line
         or ``records.json``.
+    max_bytes : int, optional
+        The largest file accepted [bytes] (None: ``DEFAULT_MAX_FILE_BYTES``, 1 GiB).
+    progress : bool, optional
+        Report progress on stderr (None: for files over 32 MiB).
 
     Returns
     -------
@@ -204,11 +220,15 @@ def load_single_column(
     ------
     ValueError
         Missing or conflicting dt/units, unknown units, a line with other than one value,
-        a non-finite value, an empty file, or a count differing from the ``npts`` given.
+        a non-finite value, an empty file, a file over ``max_bytes``, or a count differing from
+        the ``npts`` given.
     """
     path = Path(path)
-    lines = _read_lines(path)
-    header, raw = _parse_header(lines, path)
+    size = check_file(path, max_bytes)
+    data, comments, value_error = read_single_column(path, size, progress, _single_column_slow)
+    if not comments and data.size == 0 and value_error is None:
+        raise ValueError(f"{path}: the file is empty")
+    header, raw = _parse_header([c for _, c in comments], path, [i for i, _ in comments])
     entry = records_json_entry(path)
     entry = entry if entry and entry.get("file") == path.name else None
     jname = path.parent / "records.json"
@@ -242,19 +262,10 @@ def load_single_column(
     unit_val = _agree("units", path, sources, lambda a, b: unit_factor(a) == unit_factor(b))
     unit_name, factor = unit_factor(unit_val)
 
-    values: list[float] = []
-    for i, line in enumerate(lines, start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            continue
-        tokens = s.split()
-        if len(tokens) != 1:
-            raise ValueError(
-                f"{_where(path, i)}: expected one value per line, found {len(tokens)} "
-                f"({s[:60]!r}); for time/acceleration columns use load_two_column"
-            )
-        values.append(_parse_value(tokens[0], path, i))
-    if not values:
+    if value_error is not None:
+        raise value_error
+    values = data
+    if not values.size:
         raise ValueError(f"{path}: no data values after the header")
     if len(values) < 2:
         raise ValueError(f"{path}: only {len(values)} value; a record needs at least 2")
@@ -282,16 +293,44 @@ def load_single_column(
         "header_lines": raw,
         "header": {k: v for k, (v, _) in header.items()},
     }
-    return GroundMotion(np.asarray(values) * factor, dt_val, name, meta)
+    return GroundMotion(values * factor, dt_val, name, meta)
 
 
-def load_at2(path: str | Path) -> GroundMotion:
+def _single_column_slow(path: Path) -> tuple[np.ndarray, list[tuple[int, str]], Exception | None]:
+    """Line by line: the values, the ``#`` lines (numbered) and the first error (naming its line), streamed."""
+    values = array("d")  # 8 bytes a value
+    comments: list[tuple[int, str]] = []
+    error: Exception | None = None
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for i, line in enumerate(fh, start=1):
+            s = line.strip()
+            if s.startswith("#"):
+                comments.append((i, line.rstrip("\r\n")))
+                continue
+            if not s or error is not None:
+                continue
+            tokens = s.split()
+            try:
+                if len(tokens) != 1:
+                    raise ValueError(
+                        f"{_where(path, i)}: expected one value per line, found {len(tokens)} "
+                        f"({s[:60]!r}); for time/acceleration columns use load_two_column"
+                    )
+                values.append(_parse_value(tokens[0], path, i))
+            except ValueError as exc:
+                error = exc
+    return np.frombuffer(values, dtype=np.float64).copy(), comments, error
+
+
+def load_at2(path: str | Path, *, max_bytes: int | None = None) -> GroundMotion:
     """Load a PEER ``.AT2`` acceleration file (1999 database or NGA-West2 header).
 
     Parameters
     ----------
     path : str or Path
         The file.
+    max_bytes : int, optional
+        The largest file accepted [bytes] (None: ``DEFAULT_MAX_FILE_BYTES``, 1 GiB).
 
     Returns
     -------
@@ -306,7 +345,7 @@ def load_at2(path: str | Path) -> GroundMotion:
         differing from NPTS.
     """
     path = Path(path)
-    lines = _read_lines(path)
+    lines = _read_lines(path, max_bytes)
     if len(lines) < 5:
         raise ValueError(f"{path}: a PEER AT2 file needs 4 header lines and data")
     if "ACCELERATION" not in lines[2].upper():
@@ -363,7 +402,7 @@ def _is_names_row(tokens: list[str]) -> bool:
     return True
 
 
-def load_two_column(path: str | Path, units: str = "g") -> GroundMotion:
+def load_two_column(path: str | Path, units: str = "g", *, max_bytes: int | None = None) -> GroundMotion:
     """Load a time [s] / acceleration two-column file (whitespace or comma separated).
 
     ``#`` lines are comments (a ``# units:`` line must agree with ``units``); one non-numeric
@@ -377,6 +416,8 @@ def load_two_column(path: str | Path, units: str = "g") -> GroundMotion:
         The file.
     units : str
         Units of the acceleration column (see :func:`unit_factor`), default g.
+    max_bytes : int, optional
+        The largest file accepted [bytes] (None: ``DEFAULT_MAX_FILE_BYTES``, 1 GiB).
 
     Returns
     -------
@@ -384,7 +425,7 @@ def load_two_column(path: str | Path, units: str = "g") -> GroundMotion:
         Acceleration [m/s^2] with dt [s] from the time column.
     """
     path = Path(path)
-    lines = _read_lines(path)
+    lines = _read_lines(path, max_bytes)
     header, raw = _parse_header(lines, path)
     unit_name, factor = unit_factor(units)
     if "units" in header:
@@ -452,25 +493,35 @@ def load_record(path: str | Path, **kwargs: Any) -> GroundMotion:
 
     ``.AT2`` (or a file whose first line starts with ``PEER``) -> :func:`load_at2`; otherwise the
     first data row decides: one value -> :func:`load_single_column`, two ->
-    :func:`load_two_column`. ``kwargs`` go to that loader.
+    :func:`load_two_column`. ``kwargs`` go to that loader (``max_bytes``, the size limit [bytes],
+    to every one; ``progress`` to the single-column one). The size is checked before anything is
+    read, and only the lines up to the first data row are read to choose.
     """
     path = Path(path)
-    lines = _read_lines(path)
-    if path.suffix.lower() == ".at2" or lines[0].lstrip().upper().startswith("PEER"):
-        return load_at2(path, **kwargs)
-    for i, line in enumerate(lines, start=1):
-        s = line.strip()
-        if not s or s.startswith("#"):
-            continue
-        tokens = _split_row(s)
-        if _is_names_row(tokens):
-            continue  # a column-name row
-        if len(tokens) == 1:
-            return load_single_column(path, **kwargs)
-        if len(tokens) == 2:
-            return load_two_column(path, **kwargs)
-        raise ValueError(f"{_where(path, i)}: {len(tokens)} columns; expected 1 or 2")
-    raise ValueError(f"{path}: no data values")
+    check_file(path, kwargs.get("max_bytes"))
+    with open(path, encoding="utf-8", errors="replace") as fh:  # only as far as the first data row
+        first = fh.readline()
+        if path.suffix.lower() == ".at2" or first.lstrip().upper().startswith("PEER"):
+            fh.close()
+            return load_at2(path, **kwargs)
+        seen = False
+        for i, line in enumerate(itertools.chain([first], fh), start=1):
+            s = line.strip()
+            seen = seen or bool(s)
+            if not s or s.startswith("#"):
+                continue
+            tokens = _split_row(s)
+            if _is_names_row(tokens):
+                continue  # a column-name row
+            if len(tokens) in (1, 2):
+                break
+            raise ValueError(f"{_where(path, i)}: {len(tokens)} columns; expected 1 or 2")
+        else:
+            raise ValueError(f"{path}: no data values" if seen else f"{path}: the file is empty")
+    if len(tokens) == 1:
+        return load_single_column(path, **kwargs)
+    kwargs.pop("progress", None)  # read whole, no progress
+    return load_two_column(path, **kwargs)
 
 
 def save_single_column(

@@ -1,0 +1,142 @@
+"""Reading record files of any size: the size check first, progress for big files, streamed values.
+
+A record file is checked against a size limit before it is read (``DEFAULT_MAX_FILE_BYTES``,
+1 GiB, about 60 million samples of a one-value-per-line file; ``max_bytes=`` raises it), so that
+a wrong file ends in a ``ValueError`` naming the file, its size and the keyword, not in minutes of
+silent parsing. Files over ``PROGRESS_BYTES`` (32 MiB) report their progress on stderr.
+
+The values of a one-value-per-line file are streamed: numpy's C parser reads them through a
+filter that keeps the ``#`` lines (the header), so the memory is that of the float64 result plus
+a bounded buffer, not of a list of Python lines and floats (a 270 MB file took 6 GB and 39 s
+that way). Any line the fast parser cannot take (a second value, a word, a non-finite value)
+sends the file to the line-by-line parser of :mod:`fpb_env.motion.records`, which names the line.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from ..sim.limits import format_bytes
+
+DEFAULT_MAX_FILE_BYTES = 2**30  # [bytes]
+PROGRESS_BYTES = 32 * 2**20  # [bytes]: bigger files report their progress on stderr
+_REPORT_EVERY = 5.0  # [s] between progress lines
+
+
+def check_file(path: Path, max_bytes: int | None) -> int:
+    """The size of the record file ``path`` [bytes], refused when missing, empty or over the limit.
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    max_bytes : int, optional
+        The largest size accepted [bytes] (None: ``DEFAULT_MAX_FILE_BYTES``, 1 GiB).
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        An empty file, a file over the limit, or a ``max_bytes`` that is not a positive integer.
+    """
+    if max_bytes is None:
+        limit = DEFAULT_MAX_FILE_BYTES
+    elif isinstance(max_bytes, bool) or not isinstance(max_bytes, int | np.integer) or max_bytes < 1:
+        raise ValueError(f"max_bytes must be a positive integer number of bytes, got {max_bytes!r}")
+    else:
+        limit = int(max_bytes)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such record file: {path}")
+    size = path.stat().st_size
+    if size == 0:
+        raise ValueError(f"{path}: the file is empty")
+    if size > limit:
+        raise ValueError(
+            f"{path}: the file is {format_bytes(size)}, over the limit of {format_bytes(limit)} for a record "
+            f"file; pass max_bytes={size} (or more) to load it"
+        )
+    return size
+
+
+class _Progress:
+    """Lines ``loading <file>: 40 % of 257 MiB, 3.1 s`` on stderr, at most every 5 s, for a big file."""
+
+    def __init__(self, path: Path, size: int, enabled: bool | None):
+        self.on = size > PROGRESS_BYTES if enabled is None else bool(enabled)
+        self.path, self.size, self.t0 = path, size, time.perf_counter()
+        self.last = self.t0
+        if self.on:
+            print(f"loading {path} ({format_bytes(size)}) ...", file=sys.stderr, flush=True)
+
+    def update(self, done: int) -> None:
+        now = time.perf_counter()
+        if self.on and now - self.last >= _REPORT_EVERY:
+            self.last = now
+            print(f"loading {self.path}: {100 * done / self.size:.0f} % of {format_bytes(self.size)}, "
+                  f"{now - self.t0:.1f} s", file=sys.stderr, flush=True)  # fmt: skip
+
+    def done(self, n_values: int) -> None:
+        if self.on:
+            print(f"loaded {self.path}: {n_values} values in {time.perf_counter() - self.t0:.1f} s",
+                  file=sys.stderr, flush=True)  # fmt: skip
+
+
+def _data_lines(path: Path, comments: list[tuple[int, str]], progress: _Progress) -> Iterator[str]:
+    """The file's lines but the ``#`` ones, which go to ``comments`` with their line numbers."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for k, line in enumerate(fh, start=1):
+            if "#" in line and line.lstrip().startswith("#"):
+                comments.append((k, line.rstrip("\r\n")))
+                continue
+            yield line
+            if not k & 0xFFFF:  # every 65,536 lines
+                progress.update(fh.buffer.tell())
+
+
+def read_single_column(path: Path, size: int, progress: bool | None,
+                       slow: Callable[[Path], tuple[np.ndarray, list[tuple[int, str]], Exception | None]]
+                       ) -> tuple[np.ndarray, list[tuple[int, str]], Exception | None]:  # fmt: skip
+    """The values, the ``#`` lines and the first error of a one-value-per-line file.
+
+    Parameters
+    ----------
+    path : Path
+        The file (already checked by :func:`check_file`).
+    size : int
+        Its size [bytes], for the progress lines.
+    progress : bool, optional
+        Report progress on stderr (None: for files over ``PROGRESS_BYTES``).
+    slow : callable
+        The line-by-line parser, ``slow(path) -> (values, numbered comment lines, first error or None)``,
+        used when the fast one meets a line it cannot take; it names the line of the error.
+
+    Returns
+    -------
+    (ndarray, list of (int, str), Exception or None)
+        The values as written (float64, before any unit conversion), the ``#`` lines with their
+        line numbers, and
+        the error to raise once the header is checked (None: the values are good).
+    """
+    bar = _Progress(path, size, progress)
+    comments: list[tuple[int, str]] = []
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data": reported by the caller
+            values = np.loadtxt(_data_lines(path, comments, bar), dtype=np.float64, comments=None, ndmin=2)
+        ok = values.shape[1:] in ((1,), (0,)) and bool(np.isfinite(values).all())
+    except ValueError:
+        ok = False
+    if not ok:
+        values, comments, error = slow(path)
+    else:
+        values, error = values.reshape(-1), None
+    bar.done(values.size)
+    return values, comments, error
+
