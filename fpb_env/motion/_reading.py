@@ -5,11 +5,12 @@ A record file is checked against a size limit before it is read (``DEFAULT_MAX_F
 a wrong file ends in a ``ValueError`` naming the file, its size and the keyword, not in minutes of
 silent parsing. Files over ``PROGRESS_BYTES`` (32 MiB) report their progress on stderr.
 
-The values of a one-value-per-line file are streamed: numpy's C parser reads them through a
-filter that keeps the ``#`` lines (the header), so the memory is that of the float64 result plus
-a bounded buffer, not of a list of Python lines and floats (a 270 MB file took 6 GB and 39 s
-that way). Any line the fast parser cannot take (a second value, a word, a non-finite value)
-sends the file to the line-by-line parser of :mod:`fpb_env.motion.records`, which names the line.
+The values of a one-value-per-line file are streamed: numpy's C parser reads them a block of
+lines at a time after the ``#`` header lines, so the memory is that of the float64 result plus a
+block, not of a list of Python lines and floats (a 270 MB file took 6 GB and 39 s that way).
+Any block the fast parser cannot take (a ``#`` or blank line, a second value, a word, a
+non-finite value) sends the file to the line-by-line parser of :mod:`fpb_env.motion.records`,
+which reads it as before and names the line of an error.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 import sys
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ from ..sim.limits import format_bytes
 DEFAULT_MAX_FILE_BYTES = 2**30  # [bytes]
 PROGRESS_BYTES = 32 * 2**20  # [bytes]: bigger files report their progress on stderr
 _REPORT_EVERY = 5.0  # [s] between progress lines
+_CHUNK_BYTES = 2**24  # [bytes] parsed at a time
 
 
 def check_file(path: Path, max_bytes: int | None) -> int:
@@ -88,22 +90,30 @@ class _Progress:
                   file=sys.stderr, flush=True)  # fmt: skip
 
 
-def _data_lines(path: Path, comments: list[tuple[int, str]], progress: _Progress) -> Iterator[str]:
-    """The file's lines but the ``#`` ones, which go to ``comments`` with their line numbers."""
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        for k, line in enumerate(fh, start=1):
-            if "#" in line and line.lstrip().startswith("#"):
-                comments.append((k, line.rstrip("\r\n")))
-                continue
-            yield line
-            if not k & 0xFFFF:  # every 65,536 lines
-                progress.update(fh.buffer.tell())
+def _fast_values(data: bytes) -> np.ndarray | None:
+    """The values of whole lines ``data``, one a line, by numpy's C parser; None where it cannot say
+    (a ``#``, a blank line, two values on a line, a word, a non-finite value)."""
+    if b"#" in data:
+        return None
+    n_lines = data.count(b"\n") + (not data.endswith(b"\n"))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", DeprecationWarning)  # numpy's "could not be read to its end"
+            values = np.fromstring(data, dtype=np.float64, sep=" ")
+    except (ValueError, DeprecationWarning):
+        return None
+    if values.size != n_lines or not np.isfinite(values).all():
+        return None
+    return values
 
 
 def read_single_column(path: Path, size: int, progress: bool | None,
                        slow: Callable[[Path], tuple[np.ndarray, list[tuple[int, str]], Exception | None]]
                        ) -> tuple[np.ndarray, list[tuple[int, str]], Exception | None]:  # fmt: skip
     """The values, the ``#`` lines and the first error of a one-value-per-line file.
+
+    The leading ``#`` and blank lines are the header; the rest is parsed in blocks of whole lines
+    (``_CHUNK_BYTES``) by numpy's C parser, so that the memory is the result's and a block's.
 
     Parameters
     ----------
@@ -121,22 +131,37 @@ def read_single_column(path: Path, size: int, progress: bool | None,
     -------
     (ndarray, list of (int, str), Exception or None)
         The values as written (float64, before any unit conversion), the ``#`` lines with their
-        line numbers, and
-        the error to raise once the header is checked (None: the values are good).
+        line numbers, and the error to raise once the header is checked (None: the values are good).
     """
     bar = _Progress(path, size, progress)
     comments: list[tuple[int, str]] = []
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # "input contained no data": reported by the caller
-            values = np.loadtxt(_data_lines(path, comments, bar), dtype=np.float64, comments=None, ndmin=2)
-        ok = values.shape[1:] in ((1,), (0,)) and bool(np.isfinite(values).all())
-    except ValueError:
-        ok = False
-    if not ok:
-        values, comments, error = slow(path)
-    else:
-        values, error = values.reshape(-1), None
+    parts: list[np.ndarray] = []
+    with open(path, "rb") as fh:
+        pos = 0
+        for lineno, line in enumerate(iter(fh.readline, b""), start=1):
+            text = line.strip()
+            if text and not text.startswith(b"#"):
+                break
+            pos += len(line)
+            if text:
+                comments.append((lineno, line.decode("utf-8", "replace").rstrip("\r\n")))
+        fh.seek(pos)
+        rest = b""
+        while True:
+            block = fh.read(_CHUNK_BYTES)
+            data, rest = rest + block, b""
+            if block:  # keep the last, partial line for the next block
+                cut = data.rfind(b"\n") + 1
+                data, rest = data[:cut], data[cut:]
+            values = _fast_values(data) if data else np.zeros(0)
+            if values is None:
+                values, comments, error = slow(path)
+                bar.done(values.size)
+                return values, comments, error
+            parts.append(values)
+            bar.update(fh.tell())
+            if not block:
+                break
+    values = np.concatenate(parts) if len(parts) > 1 else parts[0]
     bar.done(values.size)
-    return values, comments, error
-
+    return values, comments, None
