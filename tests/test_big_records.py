@@ -36,6 +36,7 @@ def test_streamed_blocks_equal_the_line_by_line_parse(tmp_path, monkeypatch, tai
     ("0.1\n0.2\n# late\n0.3\n", None, None),  # a late comment: read, as before
     ("0.1\n\n0.2\n", None, None),  # a blank line: skipped, as before
     ("0.1\n0.2 0.3\n", 4, "one value per line"),
+    ("0.1 0.2\n \n0.3\n", 3, "one value per line"),  # a blank line must not hide the second value
     ("0.1\nnan\n", 4, "non-finite"),
     ("0.1\n1,5\n", 4, "cannot read a number"),
 ])  # fmt: skip
@@ -45,9 +46,13 @@ def test_what_the_fast_parser_cannot_take_goes_line_by_line(tmp_path, monkeypatc
     p.write_text("# dt: 0.01\n# units: g\n" + body)
     if says is None:
         assert load_record(p).n_samples == (3 if "0.3" in body else 2)
+        monkeypatch.setattr(_reading, "_CHUNK_BYTES", 2**24)  # and in one block
+        assert load_record(p).n_samples == (3 if "0.3" in body else 2)
     else:
-        with pytest.raises(ValueError, match=rf"line {line}: .*{says}"):
-            load_record(p)
+        for chunk in (4, 2**24):
+            monkeypatch.setattr(_reading, "_CHUNK_BYTES", chunk)
+            with pytest.raises(ValueError, match=rf"line {line}: .*{says}"):
+                load_record(p)
 
 
 def test_size_checked_before_reading(tmp_path):

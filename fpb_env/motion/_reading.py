@@ -93,7 +93,11 @@ class _Progress:
 def _fast_values(data: bytes) -> np.ndarray | None:
     """The values of whole lines ``data``, one a line, by numpy's C parser; None where it cannot say
     (a ``#``, a blank line, two values on a line, a word, a non-finite value)."""
-    if b"#" in data:
+    # every line must hold something: numpy reads a block of blank lines as -1.0, and a blank line
+    # would hide a line of two values from the count below (the line-by-line parser skips them)
+    squeezed = data.translate(None, b" \t\r\f\v")
+    if (b"#" in squeezed or b"\n\n" in squeezed or squeezed.startswith(b"\n") or not squeezed
+            or (squeezed.endswith(b"\n") and not data.endswith(b"\n"))):  # fmt: skip
         return None
     n_lines = data.count(b"\n") + (not data.endswith(b"\n"))
     try:
