@@ -45,14 +45,14 @@ def test_what_the_fast_parser_cannot_take_goes_line_by_line(tmp_path, monkeypatc
     p = tmp_path / "r.txt"
     p.write_text("# dt: 0.01\n# units: g\n" + body)
     if says is None:
-        assert load_record(p).n_samples == (3 if "0.3" in body else 2)
+        assert load_single_column(p).n_samples == (3 if "0.3" in body else 2)
         monkeypatch.setattr(_reading, "_CHUNK_BYTES", 2**24)  # and in one block
-        assert load_record(p).n_samples == (3 if "0.3" in body else 2)
+        assert load_single_column(p).n_samples == (3 if "0.3" in body else 2)
     else:
         for chunk in (4, 2**24):
             monkeypatch.setattr(_reading, "_CHUNK_BYTES", chunk)
             with pytest.raises(ValueError, match=rf"line {line}: .*{says}"):
-                load_record(p)
+                load_single_column(p)
 
 
 def test_size_checked_before_reading(tmp_path):
