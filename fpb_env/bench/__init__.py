@@ -32,7 +32,8 @@ average is recorded:
 ``--quick`` (seconds, for the smoke test): short records, Kobe isolated only over the first 15 s
 in section 2, fewer sizes. The records are the ones shipped with the package (the paper's Kobe JMA
 N-S, El Centro N-S applied at 0.01 s as the paper did, Mexico SCT1 E-W); with ``--records DIR``, a
-file of DIR replaces the shipped record of the same name.
+file of DIR replaces the shipped record of the same name. Relative paths are relative to the
+current directory, as for every command.
 """
 
 from .run import main
