@@ -106,3 +106,16 @@ def test_shipped_table2_equals_shared():
     assert {k: v for k, v in ours.items() if not k.startswith("_")} == {
         k: v for k, v in shared.items() if not k.startswith("_")}
     assert paper.load_paper_table2() == paper.load_paper_table2(PAPER / "table2_paper.json")
+
+
+def test_compare_records_with_no_folder_takes_the_shipped_ones():
+    from agents.compare import parse
+    from agents.compare.runs import test_sets
+
+    sets = test_sets(parse(["--records", "--out", "unused"]), log=lambda *_: None)
+    assert [s for s, _ in sets] == ["paper"]
+    m = paper.paper_records()
+    assert [g.name for g in sets[0][1]] == [g.name for g in m.values()]
+    assert all(np.array_equal(a.acceleration, b.acceleration) and a.dt == b.dt
+               for a, b in zip(sets[0][1], m.values(), strict=True))  # fmt: skip
+    assert [s for s, _ in test_sets(parse(["--out", "unused"]), log=lambda *_: None)] == ["synthetic"]
