@@ -27,22 +27,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-
-def _check(center: Any, decades: Any) -> tuple[float, float]:
-    for name, v in (("center", center), ("decades", decades)):
-        if isinstance(v, bool) or not isinstance(v, int | float | np.integer | np.floating) \
-                or not np.isfinite(v) or v <= 0:  # fmt: skip
-            raise ValueError(f"LogLevelAction {name} must be a positive finite number, got {v!r}")
-    if center > 1:
-        raise ValueError(f"LogLevelAction center must be a level in (0, 1], got {center!r}")
-    return float(center), float(decades)
-
-
-def log_level(action: np.ndarray, center: float, decades: float) -> np.ndarray:
-    """The env action ``2 s - 1`` of the policy output ``action`` (see the module doc)."""
-    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-    s = np.clip(center * 10.0 ** (decades * a), 0.0, 1.0)
-    return (2.0 * s - 1.0).astype(np.float32)
+# the map itself is the library's: load_policy applies it to a loaded policy's outputs
+from fpb_env.benchmark.policy_maps import action_map_of, log_level  # noqa: F401  (re-exported)
+from fpb_env.benchmark.policy_maps import check_log_level as _check
 
 
 class LogLevelAction(gym.ActionWrapper):
@@ -88,19 +75,7 @@ class LogLevelAction(gym.ActionWrapper):
         return VecLogLevelAction(venv)
 
 
-#: agent-side action maps by class path (``env_wrapper`` entries), as ``(function, kwargs)``
-#: makers for :class:`agents.policy.RLPolicy`
+#: agent-side action maps by class path (``env_wrapper`` entries), the wrappers of
+#: :data:`fpb_env.benchmark.policy_maps.POLICY_ACTION_MAPS`
 ACTION_MAPS = {"agents.action_maps.LogLevelAction": LogLevelAction}
 
-
-def action_map_of(wrappers: list[tuple[str, dict[str, Any]]]) -> Any:
-    """The composed env-action function of the action-map entries of ``wrappers`` (the
-    parsed ``env_wrapper`` of a run), or None if it has none."""
-    maps = [(ACTION_MAPS[path], dict(kw or {})) for path, kw in wrappers if path in ACTION_MAPS]
-    if not maps:
-        return None
-    if len(maps) > 1:
-        raise ValueError(f"more than one action map in env_wrapper: {[p for p, _ in wrappers]}")
-    cls, kw = maps[0]
-    c, d = _check(kw.get("center", 0.1), kw.get("decades", 1.0))
-    return lambda action: log_level(action, c, d)

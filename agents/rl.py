@@ -46,6 +46,7 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 
 import fpb_env  # noqa: F401  (registers the env ids)
 from agents.policy import ALGOS, RLPolicy, load_policy  # noqa: F401  (re-exported)
+from fpb_env.benchmark.policy_maps import parse_wrappers  # noqa: F401  (re-exported)
 from fpb_env.motion.ground_motion import GroundMotion
 from fpb_env.motion.suites import (  # noqa: F401  (farfield_split and its constants re-exported)
     FARFIELD_SPLITS,
@@ -243,24 +244,6 @@ class VecEpisodePeaks(VecEnvWrapper):
             info = infos[i]
             info.update(peak_summary(info.get("peaks", {}), not info.get("TimeLimit.truncated", False)))
         return obs, rewards, dones, infos
-
-
-def parse_wrappers(spec: Any) -> list[tuple[str, dict[str, Any]]]:
-    """The zoo's ``env_wrapper`` value (a dotted class path, a ``{path: kwargs}`` dict, or a
-    list of these) as a list of ``(path, kwargs)``."""
-    if not spec:
-        return []
-    items = spec if isinstance(spec, list) else [spec]
-    out = []
-    for item in items:
-        if isinstance(item, str):
-            out.append((item, {}))
-        elif isinstance(item, dict) and len(item) == 1:
-            ((path, kw),) = item.items()
-            out.append((path, dict(kw or {})))
-        else:
-            raise ValueError(f"env_wrapper entries are 'module.Class' or {{path: kwargs}}: {item!r}")
-    return out
 
 
 def _resolve(path: str) -> Any:

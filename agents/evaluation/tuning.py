@@ -1,5 +1,5 @@
 """Grid-search tuning of a controller's parameters on training records (the mean criterion),
-batched: each grid point is one :func:`~agents.evaluation.run_batch` over all the training
+batched: each grid point is one :func:`fpb_env.benchmark.run_batch` over all the training
 episodes, in one vector env kept for the whole grid.
 
 Units: ``pga_g`` [g].
@@ -16,10 +16,9 @@ from typing import Any
 import numpy as np
 
 from fpb_env import GroundMotion
-
-from .batch import MAX_ROWS, BatchRunner, run_batch
-from .common import DEVICE_ENV
-from .scoring import references
+from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner, run_batch
+from fpb_env.benchmark.reference_bridges import references
+from fpb_env.benchmark.settings import DEVICE_ENV
 
 Factory = Callable[..., Any]
 
@@ -63,7 +62,7 @@ def tune(controller_factory: Factory, grid: Mapping[str, Sequence[Any]] | Sequen
     env_id : str
         The env id (e.g. ``fpb_env/FPBBridge-v1``).
     refs : dict, optional
-        :func:`~agents.evaluation.references` of ``train_records`` (computed if None).
+        :func:`fpb_env.benchmark.references` of ``train_records`` (computed if None).
     pga_g : float, optional
         Scale every record to this PGA [g].
     seeds : sequence of int or None

@@ -39,7 +39,7 @@ __all__ = ["main"]
 def _study(n_records: int, n_stripes: int, duration_s: float, name: str, chunk_steps: int | None = None):
     from ..studies import ControllerSpec, Ladder, Records, Study
 
-    ctl = (ControllerSpec("constant_0.1", "agents.passive:ConstantLevel", {"level": 0.1}),
+    ctl = (ControllerSpec("constant_0.1", "fpb_env.benchmark.passive:ConstantLevel", {"level": 0.1}),
            ControllerSpec("lyapunov", "agents.semi_active:LyapunovBangBang", {"high": 0.2}))  # fmt: skip
     kw = {} if chunk_steps is None else {"chunk_steps": chunk_steps}
     return Study(Records("synthetic", n=n_records, duration_s=duration_s), Ladder.linspace(0.1, 1.0, n_stripes),

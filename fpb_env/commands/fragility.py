@@ -32,12 +32,12 @@ from .outputs import UsageError, check_output_dir, fail
 
 #: tuned on the far-field training records under FPBBridge-v1 (fpb-env compare --tuned, issue 11)
 TUNED = {
-    "constant_0.1": ("agents.passive:ConstantLevel", {"level": 0.1}),
+    "constant_0.1": ("fpb_env.benchmark.passive:ConstantLevel", {"level": 0.1}),
     "intensity_ratchet": ("agents.adaptive:IntensityRatchet", {"level_ref": 0.1, "exponent": 0.25}),
 }
 BASE = {
-    "isolated": ("agents.passive:ConstantLevel", {"level": 0.0}),
-    "hinged": ("agents.passive:ConstantLevel", {"level": 1.0}),
+    "isolated": ("fpb_env.benchmark.passive:ConstantLevel", {"level": 0.0}),
+    "hinged": ("fpb_env.benchmark.passive:ConstantLevel", {"level": 1.0}),
 }
 SETS = {"nearfield": "held-out", "farfield": "in-sample for the tuned controllers"}
 

@@ -27,8 +27,8 @@ EXAMPLE = {
     "variants": [{"name": "paper", "bridge": None},
                  {"name": "soft_abutment", "bridge": {"abutment_stiffness_ratio": 0.5}}],
     "controllers": [
-        {"name": "isolated", "controller": "agents.passive:ConstantLevel", "params": {"level": 0.0}},
-        {"name": "constant_0.1", "controller": "agents.passive:ConstantLevel", "params": {"level": 0.1}},
+        {"name": "isolated", "controller": "fpb_env.benchmark.passive:ConstantLevel", "params": {"level": 0.0}},
+        {"name": "constant_0.1", "controller": "fpb_env.benchmark.passive:ConstantLevel", "params": {"level": 0.1}},
         {"name": "lyapunov", "controller": "agents.semi_active:LyapunovBangBang", "params": {"high": 0.2}},
     ],
     "seeds": [0],

@@ -7,11 +7,13 @@ Under ``reward="benchmark"`` the step reward (``env_kernels._reward_terms``) is
 
 with ``M`` the running peaks over the substeps so far (max over piers of |VP|, max over piers of
 |DB|, |F_device|), so the undiscounted return is ``-score``, the per-record mean criterion of
-``agents.evaluation.record_score``. :class:`References` computes, at reset, on the episode's own
+:func:`fpb_env.benchmark.record_score`; the weights ``1 / VP_iso, 1 / DB_iso, 1 / F_hinged``
+and their zero rules are the criterion's own (:func:`fpb_env.benchmark.criterion.reward_inverses`,
+the one definition of the criterion). :class:`References` computes, at reset, on the episode's own
 ``ag`` (the dt grid, the whole window), the isolated reference (device multiplier 0, bearings
 at 1) and the hinged one (device at 1 from the first substep), both with no lag, no rate limit
 and no displacement capacity: the device levels 0 and 1 of ``FPBBridge-v0`` that
-``agents.evaluation.references`` runs, by the same compiled step (``kernel._steps``, run by
+:func:`fpb_env.benchmark.references` runs, by the same compiled step (``kernel._steps``, run by
 ``_compiled.ref_kernel``: all the references of one reset in one parallel call, peaks only) and
 the same output rows as the env's running peaks. Their
 inverses go into the peak vector of the episode (``layout.PEAK_REF_OFFSET``), where the kernel
@@ -49,6 +51,7 @@ from .._compiled.layout import (
     solver_work,
 )
 from .._compiled.ref_kernel import reference_peaks
+from ..benchmark.criterion import reward_inverses
 from ..sim.simulator import Stepper
 
 CACHE_SIZE = 256  # references kept per env (keyed by the episode's ag)
@@ -170,14 +173,9 @@ class References:
                                                       else (self.cap_iso,))])  # fmt: skip
             out = self.run(runs, caps).reshape(len(js), 1 + two, 3)
             for (key, j), pk in zip(todo.items(), out, strict=True):
-                vp, db, fh = pk[0, 0], pk[0, 1], (pk[1, 2] if two else 0.0)
-                if two and fh == 0.0 and self.dev_capacity > 0.0 and (vp > 0 or db > 0):
-                    raise ValueError(
-                        f"the hinged reference's peak device force F_hinged is 0 on record "
-                        f"{names[j]!r} while the bridge moves: the benchmark reward's force term "
-                        "would be infinite"
-                    )
-                self._cache[key] = np.array([1.0 / r if r > 0.0 else 0.0 for r in (vp, db, fh)])
+                hinged = pk[1] if two else (0.0, 0.0, 0.0)  # no device: no force term
+                self._cache[key] = reward_inverses(pk[0], hinged, device_can_carry=two and self.dev_capacity > 0.0,
+                                                   name=names[j])  # fmt: skip
         res = []
         for key in keys:
             self._cache.move_to_end(key)

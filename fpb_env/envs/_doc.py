@@ -128,12 +128,12 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
     ``reward = -(dM_VP / VP_iso + dM_DB / DB_iso + dM_F / F_hinged) / 3``
 
     in float64, no action term, so the undiscounted return is minus the per-record mean
-    criterion ``(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3`` of ``agents.evaluation`` (use
+    criterion ``(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3`` of ``fpb_env.benchmark`` (use
     gamma = 1 or close to it). The references are computed at reset on the episode's own ``ag``
     and window by the compiled stepper: the isolated bridge (device multiplier 0, bearings
     at 1) and the hinged one (device at 1 from the first substep), with no lag, no rate limit and
     no displacement capacity, i.e. device levels 0 and 1 of ``FPBBridge-v0``, which
-    ``agents.evaluation.references`` runs (the bearings at 1 for every ``control``; DB is the
+    ``fpb_env.benchmark.references`` runs (the bearings at 1 for every ``control``; DB is the
     deck displacement at the bearings, J3's). They are cached per env by ``ag``. A zero
     isolated peak gives a zero term, and so does a zero device force (the divisor stays 3), as
     ``record_score``; a zero hinged force on a record that moves the bridge, with a device that
@@ -163,7 +163,7 @@ ENV_DOC = r"""Semi-active seismic control of the paper's bridge on friction pend
       ``displacement_capacity``. Under ``reward="benchmark"`` the penalty is added to the last
       reward and the episode stops early, so the return is then ``-score`` of the truncated
       response minus the penalty, not ``-score`` of the record: the identity holds only with
-      ``displacement_capacity=inf`` (``agents.evaluation.EVAL_KWARGS``) or when it is not hit.
+      ``displacement_capacity=inf`` (``fpb_env.benchmark.EVAL_KWARGS``) or when it is not hit.
 
     At the last step ``info["peaks"]`` holds the episode's ``SimulationResult.peaks()`` (VP kN,
     MP kN-m, DP/DB/S cm, AR kN, FD kN): equal to those of ``fpb_env.simulate`` with the same

@@ -6,7 +6,7 @@ bridge variants x controllers x seeds, run locally or on a Ray cluster, and frag
   :class:`ControllerSpec` controllers (``"module:Class"`` or a saved policy), the env id and
   seeds; JSON in and out; :func:`study_hash`.
 * :func:`run` (:mod:`~fpb_env.studies.runner`) -- the table (pandas), one row per run, through
-  the batched evaluation path of :mod:`agents.evaluation`, with ``executor="local"`` or
+  the batched evaluation path of :mod:`fpb_env.benchmark`, with ``executor="local"`` or
   ``"ray"`` (:mod:`~fpb_env.studies.executors`); chunks saved to ``out`` as they complete, so
   a rerun resumes (:mod:`~fpb_env.studies.store`).
 * Fragility (:mod:`~fpb_env.studies.fragility`, :mod:`~fpb_env.studies.damage`): damage states

@@ -72,12 +72,13 @@ def controller_env_kwargs(spec: ControllerSpec) -> dict[str, Any]:
 
 
 def build_controller(spec: ControllerSpec, runner: Any) -> Any:
-    """The controller of ``spec`` for a :class:`agents.evaluation.BatchRunner`: the factory built
-    on the runner's env, or the loaded policy (as numpy where that reproduces it)."""
+    """The controller of ``spec`` for a :class:`fpb_env.benchmark.BatchRunner`: the factory built
+    on the runner's env, or the loaded policy (as numpy where that reproduces it; loading one
+    imports stable-baselines3 and torch, the ``[rl]`` extra)."""
     if spec.controller is not None:
         return runner.controller(_factory(spec), spec.params)
-    from agents.fast_policy import numpy_policy
-    from agents.policy import load_policy
+    from ..benchmark.fast_policy import numpy_policy
+    from ..benchmark.policy import load_policy
 
     pol = load_policy(spec.policy)
     return numpy_policy(pol) or pol

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..benchmark.settings import TAIL_DURATION
 from .intensity import scale_factors
 from .records import StudyRecord, load_records
 from .spec import Study
@@ -33,7 +34,7 @@ __all__ = ["FORMAT_VERSION", "Plan", "Task", "plan", "study_hash"]
 #: bump when the rows a task computes change (part of the hash: old chunks are then not reused)
 FORMAT_VERSION = 1
 DEFAULT_DT = 0.005  # [s] the envs' simulation step
-DEFAULT_TAIL = 5.0  # [s] agents.evaluation.TAIL_DURATION
+DEFAULT_TAIL = TAIL_DURATION  # [s] the evaluation's free-vibration tail
 
 
 @dataclass(frozen=True)

@@ -53,9 +53,8 @@ def validate(study: Study) -> Plan:
 def warm_kernels(env_id: str, gm: Any) -> None:
     """Compile (or load from the cache) the kernels a study's tasks use, in this process: a
     short batch of ``env_id`` and of the references' env on the start of the record ``gm``."""
-    from agents.evaluation import run_batch
-    from agents.passive import ConstantLevel
-
+    from ..benchmark.batch import run_batch
+    from ..benchmark.passive import ConstantLevel
     from ..motion.ground_motion import GroundMotion
 
     short = GroundMotion(gm.acceleration[: max(2, int(0.2 / gm.dt))], gm.dt, "warm-up")

@@ -11,7 +11,7 @@ Columns, in order:
   :func:`fpb_env.analysis.metrics.response_measures`);
 * ``J1_iso`` ... ``J8_iso`` and ``J1_conv`` ... ``J8_conv`` against the isolated and
   conventional bridges on the same scaled record, and ``score`` (the mean criterion, with the
-  hinged bridge's J9; :func:`agents.evaluation.record_score`);
+  hinged bridge's J9; :func:`fpb_env.benchmark.record_score`);
 * the peaks, with the keys and units of :meth:`fpb_env.SimulationResult.peaks`: ``VP1..``
   [kN], ``MP1..`` [kN-m], ``DP1..``, ``DB1..``, ``S1..`` [cm], ``AR``, ``FD`` [kN];
 * ``max_sliding_m`` [m], and the damage-state demands ``sliding_ratio`` (peak bearing sliding
@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ..benchmark.criterion import record_score
 from .plan import Plan
 
 __all__ = ["build_table"]
@@ -53,8 +54,6 @@ def _geometry(plan: Plan, variant: int) -> tuple[float, tuple[float, ...]]:
 def build_table(plan: Plan, results: Mapping[str, Mapping[str, Any]]) -> Any:
     """The DataFrame of ``plan`` from every task's result (``{task_id: result}``)."""
     import pandas as pd
-
-    from agents.evaluation import record_score
 
     from .. import __version__
 

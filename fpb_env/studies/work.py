@@ -1,6 +1,6 @@
 """One task's work: a chunk of runs through the batched evaluation path of
-:mod:`agents.evaluation` (:class:`~agents.evaluation.BatchRunner`, the native vector env with
-J1-J10 accumulated in the compiled step), returning plain rows.
+:mod:`fpb_env.benchmark` (:class:`~fpb_env.benchmark.batch.BatchRunner`, the native vector env
+with J1-J10 accumulated in the compiled step), returning plain rows.
 
 Every executor calls :func:`run_task` on the same tasks, so their tables agree bit for bit
 (the episodes of a task run in one batch, longest record first; a row's result does not depend
@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from ..benchmark.batch import BatchRunner, EpisodeSpec
+from ..benchmark.reference_bridges import conventional_measures, references
 from ..motion.ground_motion import GroundMotion
 from .controllers import build_controller, controller_env_kwargs
 from .plan import DEFAULT_DT, DEFAULT_TAIL, Task
@@ -67,8 +69,6 @@ def run_task(task: Task, ctx: Context, parallel: bool = False) -> dict[str, Any]
 
 
 def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
-    from agents.evaluation import BatchRunner, EpisodeSpec
-
     study = ctx.study
     spec = study.controllers[task.controller]
     kw = {**study.env_kwargs, **controller_env_kwargs(spec), **_bridge_kwargs(ctx, task.variant), "reward": "dense"}
@@ -86,9 +86,6 @@ def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
 
 
 def _ref(task: Task, ctx: Context) -> list[dict[str, Any]]:
-    from agents.evaluation import references
-    from agents.evaluation.scoring import conventional_measures
-
     study = ctx.study
     bridge = ctx.study.variants[task.variant].bridge
     gms = [_scaled(ctx, r, s, f"{ctx.records[r].name}@{s}") for s, r in task.items]
