@@ -1,14 +1,18 @@
-"""Controllers for the ``fpb_env`` environments, their evaluation and the comparison.
+"""Controllers for the ``fpb_env`` environments, their tuning, learning and the comparison: the
+application built on the library's benchmark, :mod:`fpb_env.benchmark` (the criterion, the
+references, the batched evaluation, the result cache; the library never imports this package).
 
-* :mod:`agents.base` -- the ``Controller`` interface (SB3 ``predict`` + ``reset``);
+* :mod:`agents.base` -- the ``Controller`` interface (SB3 ``predict`` + ``reset``; the library's
+  :mod:`fpb_env.benchmark.controller`);
 * :mod:`agents.passive` -- constant device levels (isolated, hinged), constant friction, and the
-  conventional bridge as a simulated baseline;
+  conventional bridge as a simulated baseline (:mod:`fpb_env.benchmark.passive`), and the
+  comparison's sweep of constant levels;
 * :mod:`agents.semi_active` -- classical semi-active laws (Lyapunov bang-bang, clipped-optimal,
   modulated homogeneous friction, displacement trigger, bang-bang bearing friction);
 * :mod:`agents.adaptive` -- a causal adaptive law (the level ratchets up with the running peak
   ground acceleration);
-* :mod:`agents.evaluation` -- batched and single-env runs on fixed records, the references, the
-  mean criterion, grid-search tuning;
+* :mod:`agents.evaluation` -- grid-search tuning, and the library's batched and single-env runs
+  on fixed records, the references and the mean criterion under their old paths;
 * :mod:`agents.oracle` -- non-causal references: the per-record oracle constant and the
   clairvoyant schedule;
 * :mod:`agents.compare` -- the ``fpb-env compare`` command (runs, goals, report, figures);
