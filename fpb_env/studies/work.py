@@ -24,8 +24,6 @@ from typing import Any
 
 import numpy as np
 
-from ..benchmark.batch import BatchRunner, EpisodeSpec
-from ..benchmark.reference_bridges import conventional_measures, references
 from ..motion.ground_motion import GroundMotion
 from .controllers import build_controller, controller_env_kwargs
 from .plan import DEFAULT_DT, DEFAULT_TAIL, Task
@@ -69,6 +67,9 @@ def run_task(task: Task, ctx: Context, parallel: bool = False) -> dict[str, Any]
 
 
 def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
+    # imported here: the batched path loads the envs and their kernels, which only a task needs
+    from ..benchmark.batch import BatchRunner, EpisodeSpec
+
     study = ctx.study
     spec = study.controllers[task.controller]
     kw = {**study.env_kwargs, **controller_env_kwargs(spec), **_bridge_kwargs(ctx, task.variant), "reward": "dense"}
@@ -86,6 +87,8 @@ def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
 
 
 def _ref(task: Task, ctx: Context) -> list[dict[str, Any]]:
+    from ..benchmark.reference_bridges import conventional_measures, references
+
     study = ctx.study
     bridge = ctx.study.variants[task.variant].bridge
     gms = [_scaled(ctx, r, s, f"{ctx.records[r].name}@{s}") for s, r in task.items]
