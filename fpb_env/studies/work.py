@@ -1,6 +1,6 @@
 """One task's work: a chunk of runs through the batched evaluation path of
-:mod:`agents.evaluation` (:class:`~agents.evaluation.BatchRunner`, the native vector env with
-J1-J10 accumulated in the compiled step), returning plain rows.
+:mod:`fpb_env.benchmark` (:class:`~fpb_env.benchmark.batch.BatchRunner`, the native vector env
+with J1-J10 accumulated in the compiled step), returning plain rows.
 
 Every executor calls :func:`run_task` on the same tasks, so their tables agree bit for bit
 (the episodes of a task run in one batch, longest record first; a row's result does not depend
@@ -67,7 +67,8 @@ def run_task(task: Task, ctx: Context, parallel: bool = False) -> dict[str, Any]
 
 
 def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
-    from agents.evaluation import BatchRunner, EpisodeSpec
+    # imported here: the batched path loads the envs and their kernels, which only a task needs
+    from ..benchmark.batch import BatchRunner, EpisodeSpec
 
     study = ctx.study
     spec = study.controllers[task.controller]
@@ -86,8 +87,7 @@ def _run(task: Task, ctx: Context, parallel: bool) -> list[dict[str, Any]]:
 
 
 def _ref(task: Task, ctx: Context) -> list[dict[str, Any]]:
-    from agents.evaluation import references
-    from agents.evaluation.scoring import conventional_measures
+    from ..benchmark.reference_bridges import conventional_measures, references
 
     study = ctx.study
     bridge = ctx.study.variants[task.variant].bridge
