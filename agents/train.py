@@ -34,7 +34,7 @@ overwritten). ``--save-freq N`` checkpoints the model, ``VecNormalize`` and (SAC
 replay buffer every N steps; an interrupted run (Ctrl-C) saves one more. ``--resume`` continues
 the run of ``--run-dir`` (or the newest ``<env>_<seed>[_<k>]``) from its latest checkpoint to
 ``-n`` steps in total (``reset_num_timesteps=False``; monitor and evaluation logs continue; its
-envs are seeded ``seed + steps done``), and starts the run if there is none. ``config.json``
+envs are seeded ``seed + steps done``); with nothing to resume it refuses. ``config.json``
 records the env-steps/s of every session.
 
 ``--tune`` makes the command a Ray Tune sweep of such runs (:mod:`agents.sweep_tuner`, the
@@ -60,7 +60,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecFrameStack, VecMonitor, VecNormalize
 
 import fpb_env
-from agents import _runs, rl
+from agents import _runs, rl, train_checks
 from agents._runs import SaveVecNormalize, ScheduledEval, run_folder  # noqa: F401  (public names)
 from agents.action_maps import ACTION_MAPS
 from agents.policy import algo_class
@@ -79,7 +79,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="fpb-env train", description=__doc__.split("\n")[0])
     p.add_argument("--algo", required=True, choices=sorted(rl.ALGOS))
     p.add_argument("--env", default="fpb_env/FPBBridge-v0")
-    p.add_argument("-n", "--n-timesteps", type=int, default=-1, help="total env steps; default: the file's")
+    p.add_argument("-n", "--n-timesteps", type=int, default=None, help="total env steps; default: the file's")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("-f", "--log-folder", default="runs")
     p.add_argument("--run-dir", default=None, help="the exact run folder (instead of -f's)")
@@ -90,7 +90,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--save-freq", type=int, default=-1, help="total steps; <= 0: off")
     p.add_argument("--vec-env", choices=VEC_ENVS, default=None,
                    help="default: native for fpb_env ids without env_wrapper, else dummy")  # fmt: skip
-    p.add_argument("--n-envs", type=int, default=-1, help="default: the file's")
+    p.add_argument("--n-envs", type=int, default=None, help="default: the file's")
     p.add_argument("--device", default="cpu")
     p.add_argument("--num-threads", type=int, default=1, help="torch threads; <= 0: torch's")
     p.add_argument("--env-kwargs", nargs="+", default=[], metavar="KEY:VALUE")
@@ -219,11 +219,18 @@ def _resume_state(args: argparse.Namespace, hp: dict[str, Any], env_kwargs: dict
         out = _runs.latest_run_folder(args.log_folder, args.algo, args.env, args.seed)
     else:
         out = None
+    if out is None and args.resume:
+        raise UsageError(f"--resume: no run of --algo {args.algo} --env {args.env} --seed {args.seed} under "
+                         f"-f/--log-folder {args.log_folder!r}: nothing to resume (drop --resume to start one)")
     if out is None:
         return run_folder(args.log_folder, args.algo, args.env, args.seed), None, None
     saved = _runs.read_config(out) if out.is_dir() else None
     ck = _runs.latest_checkpoint(out) if out.is_dir() else None
-    if not args.resume or (saved is None and ck is None):
+    if args.resume and saved is None and ck is None:
+        what = "does not exist" if not out.exists() else "holds no run"
+        raise UsageError(f"--resume: the run folder {str(out)!r} {what}: nothing to resume (drop --resume to "
+                         "start a run)")  # fmt: skip
+    if not args.resume:
         _runs.check_fresh_dir(out)
         out.mkdir(parents=True, exist_ok=True)
         return out, None, None
@@ -248,9 +255,9 @@ def resolve_hyperparams(args: argparse.Namespace) -> dict[str, Any]:
     ``--n-envs``."""
     hp = rl.load_hyperparams(args.algo, args.env, args.conf_file)
     hp.update(rl.parse_kv(args.hyperparams))
-    if args.n_timesteps > 0:
+    if args.n_timesteps is not None:
         hp["n_timesteps"] = args.n_timesteps
-    if args.n_envs > 0:
+    if args.n_envs is not None:
         hp["n_envs"] = args.n_envs
     return hp
 
@@ -262,11 +269,9 @@ def train(args: argparse.Namespace, argv: list[str] | None = None,
     ``EvalCallback`` its ``parent``."""
     if args.num_threads > 0:
         torch.set_num_threads(args.num_threads)
-    hp = resolve_hyperparams(args)
+    checked = train_checks.check(args)  # every flag, before anything is built
+    hp, env_kwargs, wrappers, mode = checked.hyperparams, checked.env_kwargs, checked.wrappers, checked.mode
     n_timesteps, n_envs = int(hp["n_timesteps"]), int(hp.get("n_envs", 1))
-    env_kwargs = {**(hp.get("env_kwargs") or {}), **rl.parse_kv(args.env_kwargs)}
-    wrappers = rl.parse_wrappers(hp.get("env_wrapper"))
-    mode = vec_env_mode(args, wrappers)
     frame_stack = int(hp.get("frame_stack") or 1)
     out, saved, ck = _resume_state(args, hp, env_kwargs)
     start = ck.steps if ck is not None else 0
@@ -274,6 +279,9 @@ def train(args: argparse.Namespace, argv: list[str] | None = None,
     if ck is not None and start >= n_timesteps:
         print(f"done already: {start} >= -n {n_timesteps} steps; pass a larger -n to continue", flush=True)
         return out
+    notice = train_checks.budget_notice(args.algo, hp, n_timesteps, n_envs, start)
+    if notice:
+        print(notice, file=sys.stderr, flush=True)
     session = len(saved.get("sessions", [])) + 1 if saved else 1
     seed = args.seed + start  # a resumed run draws new episodes, not the first session's again
 
