@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -91,6 +92,11 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
         raise UsageError(f"--clairvoyant-budget must be >= 0, got {args.clairvoyant_budget!r}")
     if args.bootstrap < 1:
         raise UsageError(f"--bootstrap must be >= 1, got {args.bootstrap!r}")
+    bad = [s for s in args.seeds if not 0 <= s < 2**32]
+    if bad:
+        raise UsageError(f"--seeds are env reset seeds in [0, 2**32), got {bad[0]!r}")
+    if args.n_synthetic < 1:
+        raise UsageError(f"--n-synthetic must be >= 1, got {args.n_synthetic!r}")
     tuned = None
     if args.tuned:
         path = check_input_file(args.tuned, "--tuned")
@@ -100,6 +106,7 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON: {exc}") from exc
         if not isinstance(tuned, dict):
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON (not an object)")
+        check_tuned(tuned, args.tuned)
     for p in args.rl or []:
         path = Path(p)
         if not (path.exists() or path.with_suffix(".zip").is_file()):
@@ -107,6 +114,29 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
     files = ["summary.md", "per_record.csv", "summary.csv", "results.json", "criteria.png", "pareto.png"]
     files += [] if args.tuned else ["tuned.json"]
     return out, tuned, files
+
+
+def check_tuned(tuned: dict, path: str) -> None:
+    """``tuned`` has the shape of the ``tuned.json`` that ``fpb-env compare`` writes: each key a
+    tuned controller, each value ``{"params": {name: value}}`` with the controller's tuned
+    parameter names and numbers (or strings) like those of its grid; raises :class:`UsageError`."""
+    grids = {sp.name: sp.grid for sp in specs() if sp.grid}
+    for name, entry in tuned.items():
+        where = f"--tuned {path!r}: {name!r}"
+        if name not in grids:
+            raise UsageError(f"{where} is not a tuned controller; known: {sorted(grids)}")
+        params = entry.get("params") if isinstance(entry, dict) else None
+        if not isinstance(params, dict):
+            raise UsageError(f"{where} must be an object with a \"params\" object, got {entry!r}")
+        for key, value in params.items():
+            if key not in grids[name]:
+                raise UsageError(f"{where} has no parameter {key!r}; its parameters: {sorted(grids[name])}")
+            kind = str if isinstance(grids[name][key][0], str) else float
+            ok = isinstance(value, str) if kind is str else (
+                isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value))
+            if not ok:
+                raise UsageError(f"{where}: {key} must be a {'string' if kind is str else 'finite number'}, "
+                                 f"got {value!r}")  # fmt: skip
 
 
 def _label(pga) -> str:
@@ -210,6 +240,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     if args.tuned:
         log(f"tuned parameters from {args.tuned}")
+        missing = sorted({sp.name for sp in all_specs if sp.grid} - set(tuned))
+        if missing:
+            log(f"note: --tuned {args.tuned} has no parameters for {missing}: they run with their defaults")
     else:
         train = training_suite(quick, log=log)
         log(f"tuning on {len(train)} training records ({'quick' if quick else 'full'} grids, batched)")
