@@ -64,6 +64,7 @@ from agents import _runs, rl, train_checks
 from agents._runs import SaveVecNormalize, ScheduledEval, run_folder  # noqa: F401  (public names)
 from agents.action_maps import ACTION_MAPS
 from agents.policy import algo_class
+from fpb_env.commands._help import plain_text
 from fpb_env.commands.outputs import UsageError, check_output_dir, fail
 
 ROOT = Path(__file__).resolve().parents[1]  # the repository of an editable install (git commit)
@@ -76,7 +77,7 @@ RESUME_FREE = ("n_timesteps",)
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     """The options of ``fpb-env train`` (rl-baselines3-zoo names)."""
-    p = argparse.ArgumentParser(prog="fpb-env train", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="fpb-env train", description=plain_text(__doc__.split("\n")[0]))
     p.add_argument("--algo", required=True, choices=sorted(rl.ALGOS))
     p.add_argument("--env", default="fpb_env/FPBBridge-v0")
     p.add_argument("-n", "--n-timesteps", type=int, default=None, help="total env steps; default: the file's")

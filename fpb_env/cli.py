@@ -24,6 +24,7 @@ import importlib
 import json
 import sys
 
+from .commands._help import plain_text
 from .commands.outputs import UsageError, check_input_file, check_output_file, fail
 from .model.presets import CONFIGURATIONS, paper_bridge
 
@@ -89,8 +90,11 @@ def run_command(name: str, argv: list[str]) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fpb-env", description=__doc__,
+    from . import __version__
+
+    p = argparse.ArgumentParser(prog="fpb-env", description=plain_text(__doc__),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p.add_argument("--version", action="version", version=f"fpb-env {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("simulate", help="simulate the paper's bridge under a ground motion")
     s.add_argument("--config", default="all", choices=("all", *CONFIGURATIONS[:3]))

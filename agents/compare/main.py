@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from fpb_env.analysis.metrics import summarise
+from fpb_env.commands._help import plain_text
 from fpb_env.commands.outputs import UsageError, check_input_dir, check_input_file, check_output_dir, fail
 
 from ..evaluation import ResultCache, references
@@ -50,7 +51,7 @@ def _pga(text: str) -> float | None:
 
 def parse(argv):
     """The options of ``fpb-env compare`` (a leading ``--`` is dropped)."""
-    p = argparse.ArgumentParser(prog="fpb-env compare", description=__doc__,
+    p = argparse.ArgumentParser(prog="fpb-env compare", description=plain_text(__doc__),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--records", nargs="+", default=None, help="record folder(s)")
     p.add_argument("--all-files", action="store_true",

@@ -9,6 +9,8 @@ Nothing a user gave is overwritten: existing output files are refused unless ``-
 from __future__ import annotations
 
 import os
+import re
+import shlex
 import sys
 import tempfile
 from collections.abc import Iterable
@@ -93,8 +95,25 @@ def check_input_file(path: str | Path, option: str) -> Path:
     return p
 
 
+_NUMPY_REPR = re.compile(r"\bnp\.(?:float|int|uint|bool_|str_)\w*\(([^()]*)\)")
+
+
+def plain(text: str) -> str:
+    """``text`` on one line, numpy scalar reprs (``np.float64(0.015)``) shown as their value."""
+    return _NUMPY_REPR.sub(r"\1", " ".join(str(text).split()))
+
+
 def fail(exc: BaseException | str) -> int:
     """Print ``error: <exc>`` as one line on stderr; returns the exit status 2."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
+    text = plain(str(exc)) or type(exc).__name__
     print(f"error: {text}", file=sys.stderr)
     return 2
+
+
+def interrupted(command: str, argv: Iterable[str] | None, out: Path | str | None = None) -> int:
+    """After Ctrl-C: print ``interrupted; rerun to resume: <the command>`` (and the folder that
+    holds the finished work) on stderr; returns the exit status 130 (128 + SIGINT)."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    where = f" (finished tasks are kept in {str(out)!r})" if out is not None else ""
+    print(f"interrupted; rerun to resume: {shlex.join([*command.split(), *args])}{where}", file=sys.stderr)
+    return 130

@@ -17,7 +17,8 @@ import json
 import sys
 from pathlib import Path
 
-from .outputs import UsageError, check_input_file, check_output_dir, fail
+from ._help import plain_text
+from .outputs import UsageError, check_input_file, check_output_dir, fail, interrupted
 
 EXAMPLE = {
     "name": "example",
@@ -37,7 +38,7 @@ EXAMPLE = {
 
 def parse_args(argv=None) -> argparse.Namespace:
     """The options of ``fpb-env study``."""
-    ap = argparse.ArgumentParser(prog="fpb-env study", description=__doc__,
+    ap = argparse.ArgumentParser(prog="fpb-env study", description=plain_text(__doc__),
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     ap.add_argument("spec", nargs="?", default=None, help="the study JSON")
     ap.add_argument("--example", action="store_true", help="print an example study JSON and stop")
@@ -72,6 +73,8 @@ def main(argv=None) -> int:
                  max_retries=args.max_retries, fmt="csv" if args.csv else "parquet", progress=progress)  # fmt: skip
     except (UsageError, ValueError, TypeError, OSError, ImportError) as exc:
         return fail(exc)
+    except KeyboardInterrupt:  # the chunks done so far are on disk: the same command resumes
+        return interrupted("fpb-env study", argv, args.out)
     t = df.attrs["timing"]
     print(f"{len(df)} runs, study {df.attrs['study_hash'][:16]}: {t['tasks_run']} tasks run, {t['tasks_loaded']} "
           f"loaded; simulate {t['simulate_s']:.1f} s, table {t['table_s']:.2f} s -> {out}")  # fmt: skip

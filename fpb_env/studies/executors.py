@@ -13,6 +13,9 @@ for bit (only ``wall_time_s`` differs). ``map`` yields each task's result as it 
 from __future__ import annotations
 
 import os
+import signal
+import sys
+import threading
 import time
 from collections.abc import Iterable, Iterator
 from typing import Any
@@ -61,27 +64,70 @@ class LocalExecutor:
         # fork where there is one: the workers start with the compiled kernels and the user's
         # script is not re-imported (spawn would re-run a script without a __main__ guard)
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with ProcessPoolExecutor(n, mp_context=mp.get_context(method), initializer=_set_context,
-                                 initargs=(ctx,)) as pool:  # fmt: skip
-            futures = [pool.submit(_pool_task, t) for t in tasks]
-            self.init_seconds = time.perf_counter() - t0
-            try:
-                for fut in as_completed(futures):
-                    yield fut.result()
-            finally:
-                for fut in futures:
-                    fut.cancel()
+        pool = ProcessPoolExecutor(n, mp_context=mp.get_context(method), initializer=_set_context,
+                                   initargs=(ctx, os.getpid()))  # fmt: skip
+        futures = [pool.submit(_pool_task, t) for t in tasks]
+        self.init_seconds = time.perf_counter() - t0
+        finished = False
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+            finished = True
+        finally:
+            for fut in futures:
+                fut.cancel()
+            if not finished:  # Ctrl-C, an error, or the caller stopped: no waiting for running tasks
+                for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                    proc.terminate()
+            pool.shutdown(wait=finished, cancel_futures=True)
 
     def close(self) -> None:
         """Nothing to release (the pool closes with ``map``)."""
 
 
 _CONTEXT: Context | None = None
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
-def _set_context(ctx: Context) -> None:
+def _set_context(ctx: Context, driver_pid: int) -> None:
+    """A pool worker's start: the study's context, Ctrl-C left to the driver (which stops the
+    pool and says how to resume), and an exit when the driver dies (:func:`exit_with_parent`)."""
     global _CONTEXT
     _CONTEXT = ctx
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(driver_pid)
+
+
+def exit_with_parent(parent_pid: int, poll_s: float = 1.0) -> str:
+    """Make this process exit when ``parent_pid`` (its parent) dies, even by ``kill -9``.
+
+    On Linux the kernel sends SIGKILL at the parent's death (``prctl(PR_SET_PDEATHSIG)``);
+    elsewhere, or if that call fails, a daemon thread polls ``os.getppid()`` every ``poll_s`` [s]
+    and exits the process once it changes (the orphan is re-parented). Without it a killed
+    driver left its workers running for minutes, ~170 MB each. Returns the means used
+    (``"prctl"`` or ``"thread"``).
+    """
+    how = "thread"
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                how = "prctl"
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the death signal was armed
+        os._exit(1)
+    if how == "thread":
+
+        def watch() -> None:
+            while os.getppid() == parent_pid:
+                time.sleep(poll_s)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+    return how
 
 
 def _pool_task(task: Task) -> dict[str, Any]:

@@ -101,49 +101,54 @@ def run(study: Study, executor: Any = "local", *, out: str | Path | None = None,
     p = validate(study)
     ex = make_executor(executor, address, max_retries)
     store = None
-    if out is not None:
-        recs = [[r.ground_motion.name, r.recording, d] for r, d in zip(p.records, p.digests, strict=True)]
-        manifest = {"study": study.to_dict(), "records": recs}
-        store = StudyStore(out, p.study_hash, manifest, overwrite=overwrite)
-    results: dict[str, dict[str, Any]] = {}
-    if store is not None:
-        for tid in store.done() & {t.task_id for t in p.tasks}:
-            results[tid] = store.load(tid)
-    # longest first (references also run the conventional bridge): the last tasks to finish are short
-    todo = sorted((t for t in p.tasks if t.task_id not in results),
-                  key=lambda t: -t.steps * (1.3 if t.kind == "ref" else 1.0))  # fmt: skip
-    timing: dict[str, Any] = {"tasks_loaded": len(results), "tasks_run": len(todo), "init_s": 0.0,
-                              "warm_s": 0.0, "simulate_s": 0.0, "bridge_steps": sum(t.steps for t in todo)}  # fmt: skip
-    if todo:
+    try:  # the store holds the folder's lock until the table is written, or the run fails
+        if out is not None:
+            recs = [[r.ground_motion.name, r.recording, d] for r, d in zip(p.records, p.digests, strict=True)]
+            manifest = {"study": study.to_dict(), "records": recs}
+            store = StudyStore(out, p.study_hash, manifest, overwrite=overwrite)
+        results: dict[str, dict[str, Any]] = {}
+        if store is not None:
+            for tid in store.done() & {t.task_id for t in p.tasks}:
+                results[tid] = store.load(tid)
+        # longest first (references also run the conventional bridge): the last tasks to finish are short
+        todo = sorted((t for t in p.tasks if t.task_id not in results),
+                      key=lambda t: -t.steps * (1.3 if t.kind == "ref" else 1.0))  # fmt: skip
+        timing: dict[str, Any] = {"tasks_loaded": len(results), "tasks_run": len(todo), "init_s": 0.0,
+                                  "warm_s": 0.0, "simulate_s": 0.0,
+                                  "bridge_steps": sum(t.steps for t in todo)}  # fmt: skip
+        if todo:
+            t0 = time.perf_counter()
+            warm_kernels(study.env_id, p.records[0].ground_motion)
+            timing["warm_s"] = time.perf_counter() - t0
+            ctx = Context(study, tuple(r.ground_motion for r in p.records), p.factors)
+            t0 = time.perf_counter()
+            try:
+                it = ex.map(todo, ctx)
+                first = True
+                for res in it:
+                    if first:  # Ray's start is inside the first map step: not simulation time
+                        timing["init_s"] = getattr(ex, "init_seconds", 0.0)
+                        first = False
+                    results[res["task_id"]] = res
+                    if store is not None:
+                        store.save(res)
+                    if progress is not None:
+                        progress({"task_id": res["task_id"], "done": len(results), "total": len(p.tasks),
+                                  "seconds": res["seconds"]})  # fmt: skip
+            finally:
+                ex.close()
+            timing["simulate_s"] = time.perf_counter() - t0 - timing["init_s"]
         t0 = time.perf_counter()
-        warm_kernels(study.env_id, p.records[0].ground_motion)
-        timing["warm_s"] = time.perf_counter() - t0
-        ctx = Context(study, tuple(r.ground_motion for r in p.records), p.factors)
-        t0 = time.perf_counter()
-        try:
-            it = ex.map(todo, ctx)
-            first = True
-            for res in it:
-                if first:  # Ray's start is inside the first map step: not simulation time
-                    timing["init_s"] = getattr(ex, "init_seconds", 0.0)
-                    first = False
-                results[res["task_id"]] = res
-                if store is not None:
-                    store.save(res)
-                if progress is not None:
-                    progress({"task_id": res["task_id"], "done": len(results), "total": len(p.tasks),
-                              "seconds": res["seconds"]})  # fmt: skip
-        finally:
-            ex.close()
-        timing["simulate_s"] = time.perf_counter() - t0 - timing["init_s"]
-    t0 = time.perf_counter()
-    df = build_table(p, results)
-    timing["table_s"] = time.perf_counter() - t0
-    if store is not None:
-        path = store.results_path(fmt)
-        tmp = path.with_name(f".{path.name}.tmp")
-        df.to_parquet(tmp, index=False) if fmt == "parquet" else df.to_csv(tmp, index=False)
-        tmp.replace(path)  # the table of this study's hash: rewritten from the same chunks
-    df.attrs["timing"] = timing
-    df.attrs["study_hash"] = p.study_hash
-    return df
+        df = build_table(p, results)
+        timing["table_s"] = time.perf_counter() - t0
+        if store is not None:
+            path = store.results_path(fmt)
+            tmp = path.with_name(f".{path.name}.tmp")
+            df.to_parquet(tmp, index=False) if fmt == "parquet" else df.to_csv(tmp, index=False)
+            tmp.replace(path)  # the table of this study's hash: rewritten from the same chunks
+        df.attrs["timing"] = timing
+        df.attrs["study_hash"] = p.study_hash
+        return df
+    finally:
+        if store is not None:
+            store.close()
