@@ -139,10 +139,26 @@ def check_hyperparams(algo: str, hp: dict[str, Any], given: dict[str, Any]) -> N
                     raise ValueError(f"train_freq's unit must be 'step' or 'episode', got {value[1]!r}")
         except (TypeError, ValueError) as exc:
             raise UsageError(f"{where}: {exc}") from None
-    try:  # the constructor's kwargs as make_model builds them: policy_kwargs evaluated, noise made
+    for key in ("policy_kwargs", "normalize"):  # zoo strings that make_model/normalize_kwargs evaluate
+        if not isinstance(hp.get(key), str):
+            continue
+        where = f"-params {key}" if key in given else f"the hyperparameter file's {key}"
+        try:
+            value = rl.model_kwargs({key: hp[key]}, 1)[key] if key == "policy_kwargs" else _normalize(hp[key])
+        except Exception as exc:  # noqa: BLE001  (an evaluated string can raise anything)
+            raise UsageError(f"{where} {hp[key]!r} does not evaluate: {type(exc).__name__}: {exc}") from None
+        if not isinstance(value, dict | bool):
+            raise UsageError(f"{where} {hp[key]!r} must evaluate to a dict, got {value!r}")
+    try:  # the constructor's kwargs as make_model builds them (the action noise made)
         rl.model_kwargs(hp, 1)
-    except Exception as exc:  # noqa: BLE001  (an eval'd policy_kwargs can raise anything)
-        raise UsageError(f"the hyperparameters of {algo} cannot build a model: {type(exc).__name__}: {exc}") from None
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"the hyperparameters of {algo}: {exc}") from None
+
+
+def _normalize(value: str) -> Any:
+    from agents.train import normalize_kwargs
+
+    return normalize_kwargs(value, 0.99) or False
 
 
 def _env_signature(spec) -> inspect.Signature:

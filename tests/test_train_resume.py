@@ -180,9 +180,27 @@ def test_vec_env_defaults_and_the_mixed_wrapper():
         vec_env_mode(ns, [])
 
 
-def test_a_run_that_fails_to_start_leaves_no_folder(tmp_path):
+def test_a_run_that_fails_to_start_leaves_no_folder(tmp_path, monkeypatch, capsys):
     run = tmp_path / "bad"
-    with pytest.raises(TypeError, match="learning_starts"):  # not a PPO argument
-        main([*PPO, "learning_starts:3", "-n", "64", "--run-dir", str(run)])
+    # not a PPO argument: refused by name before anything is built (it was a TypeError of SB3's)
+    assert main([*PPO, "learning_starts:3", "-n", "64", "--run-dir", str(run)]) == 2
+    assert "-params learning_starts:3: ppo has no hyperparameter" in capsys.readouterr().err
+    assert not run.exists()
+
+    def broken(*a, **k):
+        raise TypeError("the model cannot be built")
+
+    with monkeypatch.context() as m:  # a failure while building (after the checks)
+        m.setattr(rl, "make_model", broken)
+        with pytest.raises(TypeError, match="cannot be built"):
+            main([*PPO, "-n", "64", "--run-dir", str(run)])
     assert not run.exists()
     assert main([*PPO, "-n", "64", "--run-dir", str(run)]) == 0  # so the same command can be rerun
+
+
+def test_a_budget_that_is_not_whole_rollouts_is_said(tmp_path, capsys):
+    run = tmp_path / "run"
+    assert main([*PPO, "-n", "100", "--run-dir", str(run)]) == 0  # 32 x 2 = 64 steps per rollout
+    err = capsys.readouterr().err
+    assert "note: -n 100 runs 128 steps" in err and "n_steps x n_envs = 32 x 2" in err, err
+    assert _cfg(run)["steps_done"] == 128  # the notice says what SB3 does
