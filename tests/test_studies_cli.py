@@ -4,6 +4,8 @@ the same folder is refused by name, bad values refused."""
 from __future__ import annotations
 
 import json
+import os
+from pathlib import Path
 
 import pytest
 
@@ -51,3 +53,49 @@ def test_study_command_runs_the_example(tmp_path, capsys):
     assert main(["study", str(path), "--out", str(tmp_path / "o2")]) == 2
     assert "ladder.values_g is empty" in capsys.readouterr().err
     assert main(["study", str(tmp_path / "missing.json"), "--out", str(tmp_path / "o3")]) == 2
+
+
+def _tiny_study(tmp_path, capsys) -> Path:
+    assert main(["study", "--example"]) == 0
+    spec = json.loads(capsys.readouterr().out)
+    spec.update(variants=[{"name": "paper", "bridge": None}], controllers=spec["controllers"][:1])
+    spec["records"].update(n=2, duration_s=3.0)
+    spec["ladder"]["values_g"] = [0.3]
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(spec))
+    return path
+
+
+def test_a_second_run_on_the_same_out_is_refused_by_name(tmp_path, capsys):
+    from fpb_env.studies import Study, validate
+    from fpb_env.studies.store import StudyBusyError, StudyStore
+
+    spec, out = _tiny_study(tmp_path, capsys), tmp_path / "o"
+    study_hash = validate(Study.from_json(spec)).study_hash
+    with StudyStore(out, study_hash, {}):  # another run holds the folder
+        with pytest.raises(StudyBusyError, match="in use by another run"):
+            StudyStore(out, study_hash, {})
+        assert main(["study", str(spec), "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"error: {out} is in use by another run (process {os.getpid()} holds") and "\n" == err[-1]
+        assert not (out / "results.parquet").exists()
+    assert main(["study", str(spec), "--out", str(out)]) == 0  # released: the run goes ahead
+    assert main(["study", str(spec), "--out", str(out)]) == 0  # and its own rerun resumes (lock released again)
+
+
+@pytest.mark.parametrize("content", ['{"task_id": "TID", "rows": [{"x": 1}], "seconds": 0.1}', '{"rows": ',
+                                     '{"task_id": "TID", "rows": {}, "seconds": 0.1}', '[]'])  # fmt: skip
+def test_a_chunk_of_the_wrong_shape_is_named_and_moved_away(tmp_path, capsys, content):
+    spec, out = _tiny_study(tmp_path, capsys), tmp_path / "o"
+    assert main(["study", str(spec), "--out", str(out)]) == 0
+    chunk = sorted(out.glob("chunks/*/run-*.json"))[0]
+    chunk.write_text(content.replace("TID", chunk.stem))
+    (out / "results.parquet").unlink()
+    capsys.readouterr()
+    assert main(["study", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {chunk} is not a chunk of this study") and err.rstrip().endswith("move it away")
+    assert "KeyError" not in err and len(err.splitlines()) == 1
+    chunk.rename(tmp_path / "moved.json")
+    assert main(["study", str(spec), "--out", str(out)]) == 0  # recomputed
+    assert chunk.is_file()
