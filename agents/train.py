@@ -254,7 +254,7 @@ def _resume_state(args: argparse.Namespace, hp: dict[str, Any], env_kwargs: dict
 def resolve_hyperparams(args: argparse.Namespace) -> dict[str, Any]:
     """The run's hyperparameters: the file's (``-conf``), then ``-params``, ``-n`` and
     ``--n-envs``."""
-    hp = rl.load_hyperparams(args.algo, args.env, args.conf_file)
+    hp = rl.load_hyperparams(args.algo, args.env.removeprefix("fpb_env:"), args.conf_file)
     hp.update(rl.parse_kv(args.hyperparams))
     if args.n_timesteps is not None:
         hp["n_timesteps"] = args.n_timesteps
@@ -268,9 +268,9 @@ def train(args: argparse.Namespace, argv: list[str] | None = None,
     """Train (or continue training) as ``args`` say; returns the run folder. ``after_eval``
     (e.g. :class:`agents.sweep_trial.ReportToTune`) runs after every evaluation, the
     ``EvalCallback`` its ``parent``."""
+    checked = train_checks.check(args)  # every flag, before anything is built
     if args.num_threads > 0:
         torch.set_num_threads(args.num_threads)
-    checked = train_checks.check(args)  # every flag, before anything is built
     hp, env_kwargs, wrappers, mode = checked.hyperparams, checked.env_kwargs, checked.wrappers, checked.mode
     n_timesteps, n_envs = int(hp["n_timesteps"]), int(hp.get("n_envs", 1))
     frame_stack = int(hp.get("frame_stack") or 1)

@@ -15,6 +15,8 @@ import argparse
 import inspect
 import math
 import numbers
+import os
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -168,10 +170,11 @@ def _env_signature(spec) -> inspect.Signature:
     return inspect.signature(getattr(importlib.import_module(module), name).__init__)
 
 
-def check_env_kwargs(env_id: str, spec, kwargs: dict[str, Any], given: dict[str, Any]) -> None:
+def check_env_kwargs(env_id: str, spec, kwargs: dict[str, Any], given: dict[str, Any]) -> tuple[int, int]:
     """Refuse ``--env-kwargs`` (``given``) the env does not take, or a bool or a string where
     its default is a number; then build the env once with ``kwargs`` (the file's and the
-    flag's) so that its own ``ValueError``/``TypeError`` is the refusal."""
+    flag's) so that its own ``ValueError``/``TypeError`` is the refusal. Returns the sizes of
+    its observation and action."""
     sig = _env_signature(spec)
     params = {k: p for k, p in sig.parameters.items() if k != "self"}
     for key, value in given.items():
@@ -184,12 +187,40 @@ def check_env_kwargs(env_id: str, spec, kwargs: dict[str, Any], given: dict[str,
             raise UsageError(f"--env-kwargs {key}:{value!r}: {key} takes a number, got {value!r} "
                              f"({type(value).__name__})")  # fmt: skip
     try:
-        env = gym.make(env_id, **kwargs)
+        with warnings.catch_warnings():  # a v0 id's "out of date" notice: the run itself shows it
+            warnings.simplefilter("ignore")
+            env = gym.make(env_id, **kwargs)
     except (ValueError, TypeError, KeyError, OSError) as exc:
         text = str(exc).split(" was raised from the environment creator")[0]
         raise UsageError(f"--env-kwargs {' '.join(f'{k}:{x!r}' for k, x in given.items()) or '(none)'}: "
                          f"{env_id} refuses its arguments: {text}") from None  # fmt: skip
+    sizes = (int(np.prod(env.observation_space.shape)), int(np.prod(env.action_space.shape)))
     env.close()
+    return sizes
+
+
+def check_memory(algo: str, hp: dict[str, Any], n_envs: int, n_obs: int, n_act: int) -> None:
+    """Refuse a replay or rollout buffer past the memory budget (``FPB_ENV_MAX_BYTES``, as
+    ``simulate``'s), before SB3 allocates it: float32 rows of observation, next observation
+    (off-policy), action, reward and flags."""
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+    from agents.policy import algo_class
+    from fpb_env.sim.limits import ENV_VAR, format_bytes, max_bytes
+
+    cls = algo_class(algo)
+    defaults = {k: p.default for k, p in inspect.signature(cls.__init__).parameters.items()}
+    if issubclass(cls, OnPolicyAlgorithm):
+        rows, per_row, what = int(hp.get("n_steps", defaults.get("n_steps", 1))) * n_envs, n_obs + n_act + 6, "rollout"
+    else:
+        rows = int(hp.get("buffer_size", defaults.get("buffer_size", 1)))
+        per_row, what = 2 * n_obs + n_act + 3, "replay"
+    need, limit = 4.0 * rows * per_row * int(hp.get("frame_stack") or 1), max_bytes()
+    if need > limit:
+        raise UsageError(f"the {what} buffer of {rows} rows (n_steps x n_envs, or buffer_size) would need "
+                         f"{format_bytes(need)}, over the limit of {format_bytes(limit)}: lower it, or raise the "
+                         f"limit with {ENV_VAR}")  # fmt: skip
+
 
 
 def check(args: argparse.Namespace) -> Checked:
@@ -211,6 +242,9 @@ def check(args: argparse.Namespace) -> Checked:
         raise UsageError(f"--seed must be an integer in [0, {MAX_SEED}], got {args.seed}")
     for g in args.val_pga:
         _flag_number("--val-pga", g, v.positive)
+    most = 4 * (os.cpu_count() or 1)
+    if args.num_threads > most:  # <= 0 means torch's default
+        raise UsageError(f"--num-threads must be at most {most} (4 x this machine's cores), got {args.num_threads}")
     try:
         import torch
 
@@ -241,7 +275,11 @@ def check(args: argparse.Namespace) -> Checked:
                 rl._resolve(path)
             except (ImportError, AttributeError, ValueError) as exc:
                 raise UsageError(f"env_wrapper {path!r} is not an importable class ({exc})") from None
-    check_env_kwargs(env_id, spec, built, given_env)
+    n_obs, n_act = check_env_kwargs(env_id, spec, built, given_env)
+    check_memory(args.algo, hp, int(hp.get("n_envs", 1)), n_obs, n_act)
+    if mode == "subproc" and int(hp.get("n_envs", 1)) > 8 * (os.cpu_count() or 1):
+        raise UsageError(f"--n-envs {hp.get('n_envs')} with --vec-env subproc would start as many processes on "
+                         f"{os.cpu_count()} cores: use --vec-env native or dummy")  # fmt: skip
     return Checked(hp, env_kwargs, wrappers, mode)
 
 

@@ -47,6 +47,8 @@ TRAIN_CASES = [
     (["-params", "seed:3"], ["-params", "seed", "--seed"]),
     (["-params", "policy_kwargs:dict(net_arch=["], ["policy_kwargs", "SyntaxError"]),
     (["--device", "gpu9"], ["--device", "'gpu9'"]),
+    (["--n-envs", "10000000"], ["rollout buffer", "FPB_ENV_MAX_BYTES"]),  # refused before SB3 allocates
+    (["--algo", "sac", "-params", "buffer_size:1000000000"], ["replay buffer", "FPB_ENV_MAX_BYTES"]),
 ]
 
 
@@ -114,11 +116,24 @@ def test_compare_refuses_a_tuned_file_of_the_wrong_shape(tmp_path, capsys, tuned
     (["--seeds", "0", str(2**32)], ["--seeds", str(2**32)]),
     (["--n-synthetic", "0"], ["--n-synthetic", "got 0"]),
     (["--clairvoyant-budget", "-3"], ["--clairvoyant-budget", "-3"]),
+    (["--n-synthetic", "1000000000"], ["--n-synthetic", "1000000000"]),
+    (["--bootstrap", "99999999999999999999"], ["--bootstrap"]),
 ])  # fmt: skip
 def test_compare_refuses_bad_numbers(tmp_path, capsys, extra, fragments):
     from agents.compare import main
 
     _refused(capsys, main([*extra, "--out", str(tmp_path / "o"), "--no-cache"]), *fragments)
+
+
+@pytest.mark.parametrize("pga", ["inf", "nan", "1e308", "-0.1", "0"])
+def test_compare_refuses_a_pga_that_is_not_a_finite_plausible_one(tmp_path, capsys, pga):
+    from agents.compare import main
+
+    with pytest.raises(SystemExit) as exc:  # argparse's type check: its usage, then the error line
+        main(["--pga-g", pga, "--out", str(tmp_path / "o")])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == f"fpb-env compare: error: argument --pga-g: a PGA must be in (0, 10] g, got {pga!r}"
 
 
 # --- fpb-env fragility and study -------------------------------------------------------------

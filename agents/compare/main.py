@@ -34,6 +34,9 @@ from .runs import (
 from .stats import N_BOOT, score_stats
 
 CLAIRVOYANT_BUDGET = 1000  # evaluations per record (full runs)
+MAX_PGA_G = 10.0  # [g] over twice the largest PGA recorded: a larger --pga-g is a typo
+# past these a value is a typo, not a run (its time or memory would be out of reach)
+MAX_BUDGET, MAX_BOOTSTRAP, MAX_SYNTHETIC = 100_000, 100_000, 1000
 QUICK_BUDGET = 100  # quick runs (the synthetic default)
 
 
@@ -44,8 +47,8 @@ def _pga(text: str) -> float | None:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"a PGA in g or 'unscaled', got {text!r}") from None
-    if not x > 0.0:
-        raise argparse.ArgumentTypeError(f"a PGA must be positive, got {text!r}")
+    if not 0.0 < x <= MAX_PGA_G:  # NaN too; 1e308 g overflowed the scaled record
+        raise argparse.ArgumentTypeError(f"a PGA must be in (0, {MAX_PGA_G:g}] g, got {text!r}")
     return x
 
 
@@ -89,15 +92,15 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
         check_input_dir(d, "--records")
     if not args.no_cache:
         check_output_dir(args.cache, "--cache")
-    if args.clairvoyant_budget is not None and args.clairvoyant_budget < 0:
-        raise UsageError(f"--clairvoyant-budget must be >= 0, got {args.clairvoyant_budget!r}")
-    if args.bootstrap < 1:
-        raise UsageError(f"--bootstrap must be >= 1, got {args.bootstrap!r}")
+    if args.clairvoyant_budget is not None and not 0 <= args.clairvoyant_budget <= MAX_BUDGET:
+        raise UsageError(f"--clairvoyant-budget must be in [0, {MAX_BUDGET}], got {args.clairvoyant_budget!r}")
+    if not 1 <= args.bootstrap <= MAX_BOOTSTRAP:
+        raise UsageError(f"--bootstrap must be in [1, {MAX_BOOTSTRAP}], got {args.bootstrap!r}")
     bad = [s for s in args.seeds if not 0 <= s < 2**32]
     if bad:
         raise UsageError(f"--seeds are env reset seeds in [0, 2**32), got {bad[0]!r}")
-    if args.n_synthetic < 1:
-        raise UsageError(f"--n-synthetic must be >= 1, got {args.n_synthetic!r}")
+    if not 1 <= args.n_synthetic <= MAX_SYNTHETIC:
+        raise UsageError(f"--n-synthetic must be in [1, {MAX_SYNTHETIC}], got {args.n_synthetic!r}")
     tuned = None
     if args.tuned:
         path = check_input_file(args.tuned, "--tuned")

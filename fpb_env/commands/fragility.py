@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ._help import plain_text
 from ._progress import Heartbeat
-from .outputs import UsageError, check_output_dir, fail, interrupted
+from .outputs import UsageError, check_executor, check_output_dir, fail, interrupted
 
 #: tuned on the far-field training records under FPBBridge-v1 (fpb-env compare --tuned, issue 11)
 TUNED = {
@@ -167,6 +167,7 @@ def main(argv=None) -> int:
         if args.stripes is not None and args.stripes < 2:
             raise UsageError(f"--stripes must be >= 2, got {args.stripes}")
         check_numbers(args)
+        check_executor(args)
         rl: list[Path] = []
         if args.rl is not None:
             rl = [Path(p) for p in args.rl]

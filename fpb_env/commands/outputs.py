@@ -103,6 +103,15 @@ def plain(text: str) -> str:
     return _NUMPY_REPR.sub(r"\1", " ".join(str(text).split()))
 
 
+def check_executor(args) -> None:
+    """``--address`` only with ``--executor ray``; ``--max-retries`` (where the command has it) >= 0."""
+    if args.address is not None and args.executor != "ray":
+        raise UsageError(f"--address {args.address!r} is for --executor ray, not --executor {args.executor}")
+    retries = getattr(args, "max_retries", 0)
+    if retries < 0:
+        raise UsageError(f"--max-retries must be >= 0, got {retries}")
+
+
 def fail(exc: BaseException | str) -> int:
     """Print ``error: <exc>`` as one line on stderr; returns the exit status 2."""
     text = plain(str(exc)) or type(exc).__name__

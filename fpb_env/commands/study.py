@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 
 from ._help import plain_text
-from .outputs import UsageError, check_input_file, check_output_dir, fail, interrupted
+from .outputs import UsageError, check_executor, check_input_file, check_output_dir, fail, interrupted
 
 EXAMPLE = {
     "name": "example",
@@ -61,6 +61,7 @@ def main(argv=None) -> int:
         if args.spec is None or args.out is None:
             raise UsageError("give the study JSON and --out DIR (or --example)")
         spec = check_input_file(args.spec, "spec")
+        check_executor(args)
         out = check_output_dir(args.out)
         from ..studies import Study, run
 
