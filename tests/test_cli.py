@@ -57,6 +57,26 @@ def test_help_lists_every_command_and_imports_nothing_heavy(tmp_path):
     assert "HEAVY []" in p.stdout, p.stdout[-500:]
 
 
+def test_version_and_help_in_plain_text(tmp_path):
+    import fpb_env
+
+    p = _run(tmp_path, "--version")
+    assert p.returncode == 0 and p.stdout.strip() == f"fpb-env {fpb_env.__version__}", (p.stdout, p.stderr)
+    for args in (["--help"], ["study", "--help"], ["fragility", "--help"], ["compare", "--help"]):
+        p = _run(tmp_path, *args)
+        assert p.returncode == 0, p.stderr[-2000:]
+        for markup in ("``", ":mod:", ":func:", ":class:", ":meth:", ":data:"):
+            assert markup not in p.stdout, (args, markup, p.stdout[:3000])
+    assert "agents.compare" in _run(tmp_path, "--help").stdout  # the role's target stays, as text
+
+
+def test_train_refuses_a_silent_budget_change_in_a_subprocess(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    _one_line_error(_run(tmp_path, "train", "--algo", "ppo", "--env", "fpb_env/FPBBridge-v1", "-n", "0"),
+                    "-n/--n-timesteps", "got 0")  # fmt: skip
+    assert not (tmp_path / "runs").exists() or not any((tmp_path / "runs").rglob("*.json"))
+
+
 def test_reproduce_and_bench_help_are_the_commands_own(tmp_path):
     for args, flag in ((("reproduce", "table2"), "--paper-table"), (("reproduce", "figures"), "--out"),
                        (("bench",), "--ref-cache")):  # fmt: skip

@@ -29,7 +29,10 @@ def test_fragility_short_run_writes_table_figure_and_raw(tmp_path, capsys):
     # the hinged bridge never slides its bearings far; the device force of a constant 0.1 never reaches W
     c01 = fits[(fits.controller == "constant_0.1") & (fits.damage_state == "device_force_1W")]
     assert (c01.status == "not bracketed").all()
-    capsys.readouterr()
+    shown = capsys.readouterr().out
+    n_tasks = json.loads((sub / "timing.json").read_text())["tasks_run"]
+    assert all(f"  {k}/{n_tasks} tasks (" in shown for k in range(1, n_tasks + 1)), shown  # every task said
+    assert "  fitting (20 bootstrap resamples) ..." in shown
     assert main(["fragility", "--stripes", "3", "--n-boot", "20", "--out", str(out)]) == 0  # resumes
     assert json.loads((sub / "timing.json").read_text())["tasks_run"] == 0
     assert main(["fragility", "--stripes", "4", "--n-boot", "20", "--out", str(out)]) == 2  # another study
@@ -99,3 +102,25 @@ def test_a_chunk_of_the_wrong_shape_is_named_and_moved_away(tmp_path, capsys, co
     chunk.rename(tmp_path / "moved.json")
     assert main(["study", str(spec), "--out", str(out)]) == 0  # recomputed
     assert chunk.is_file()
+
+
+def test_heartbeat_speaks_when_the_work_is_silent():
+    import threading
+
+    from fpb_env.commands._progress import Heartbeat
+
+    lines: list[str] = []
+    two = threading.Event()
+
+    def log(line):
+        lines.append(line)
+        if sum("... fitting" in x for x in lines) >= 2:
+            two.set()
+
+    with Heartbeat("warming up", every=0.05, log=log) as beat:
+        beat.say("  1/3 tasks")
+        beat.set("fitting")
+        assert two.wait(30.0), lines  # silent work: a heartbeat line every `every` seconds
+    assert lines[0] == "  1/3 tasks" and lines[1].startswith("  ... fitting, ") and lines[1].endswith(" s")
+    n = len(lines)
+    assert not threading.Event().wait(0.2) and len(lines) == n  # stopped with the block
