@@ -74,12 +74,15 @@ class LocalExecutor:
                 yield fut.result()
             finished = True
         finally:
-            for fut in futures:
-                fut.cancel()
-            if not finished:  # Ctrl-C, an error, or the caller stopped: no waiting for running tasks
+            if finished:
+                pool.shutdown(wait=True)
+            else:  # Ctrl-C, an error, or the caller stopped: the running tasks are not waited for
+                # (no future is cancelled here: the pool's manager thread, finding its workers
+                # gone, sets an exception on every pending future, and a cancelled one raised
+                # InvalidStateError in that thread on Python 3.11)
                 for proc in list((getattr(pool, "_processes", None) or {}).values()):
                     proc.terminate()
-            pool.shutdown(wait=finished, cancel_futures=True)
+                pool.shutdown(wait=False)
 
     def close(self) -> None:
         """Nothing to release (the pool closes with ``map``)."""
