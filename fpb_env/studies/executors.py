@@ -1,7 +1,9 @@
 """Executors: where a study's tasks run.
 
 * :class:`LocalExecutor` (``"local"``, the default): the tasks on this machine's cores, one
-  worker process per core, each task batched through the compiled core.
+  worker process per core, each task batched through the compiled core. The workers leave
+  Ctrl-C to the driver, which stops them without waiting for their tasks, and they exit when
+  the driver dies, even by ``kill -9`` (:func:`exit_with_parent`).
 * :class:`RayExecutor` (``"ray"``, the ``[distributed]`` extra): one Ray task per chunk, one CPU
   each, on a local Ray (``address=None``) or a cluster (``address="auto"`` or
   ``"ray://host:10001"``); a task whose worker dies is retried (``max_retries``).
