@@ -22,6 +22,7 @@ import json
 import math
 import os
 import signal
+from collections import Counter
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -33,6 +34,13 @@ settings.register_profile("cli-ci", max_examples=60, deadline=None, derandomize=
 settings.register_profile("cli-long", max_examples=400, deadline=None, database=None, suppress_health_check=_SUPPRESS)
 PROFILE = settings.get_profile("cli-long" if os.environ.get("FPB_FUZZ_PROFILE") == "long" else "cli-ci")
 ALARM_S = 60  # [s] a draw longer than this is a hang
+COUNTS: Counter = Counter()  # (command, "accepted" | "refused") -> draws, printed at the end (-s)
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _summary():
+    yield
+    print("\ncli fuzz counts:", json.dumps({" ".join(k): v for k, v in sorted(COUNTS.items())}))
 
 NASTY = ["-1", "0", "1", "2", "3", "64", "0.5", "-0.3", "nan", "inf", "-inf", "1e308", "1e-308", "True", "False",
          "", " ", "abc", "1000000000", "99999999999999999999", "[1, 2]", "(0.1, True)", "None", "{}", "'x'", "1,2",
@@ -93,7 +101,8 @@ def _non_finite(text: str) -> bool:
         return False
 
 
-def _check(rc: int, err: str, argv: list[str]) -> None:
+def _check(rc: int, err: str, argv: list[str], command: str) -> None:
+    COUNTS[(command, "accepted" if rc == 0 else "refused")] += 1
     assert "Traceback" not in err, (argv, err[-3000:])
     assert rc in (0, 2), (argv, rc, err[-3000:])
     if rc == 2:
@@ -140,7 +149,7 @@ def test_train_flags(data, tmp_path, monkeypatch):
     algo = data.draw(st.sampled_from(["ppo", "sac", "td3", "bogus"]), label="algo")
     argv = ["--algo", algo, *_flags(data, TRAIN, "train flags")]
     rc, err = _call(train.main, argv)
-    _check(rc, err, argv)
+    _check(rc, err, argv, "train")
     assert not any(tmp_path.rglob("config.json"))
 
 
@@ -167,7 +176,7 @@ def test_compare_flags(data, tmp_path, monkeypatch):
     (tmp_path / "notjson").write_text("{")
     argv = [*_flags(data, COMPARE, "compare flags"), "--out", "o", "--cache", "cache", "--no-figures"]
     rc, err = _call(compare_main.main, argv)
-    _check(rc, err, argv)
+    _check(rc, err, argv, "compare")
 
 
 # --- fpb-env study and fragility --------------------------------------------------------------
@@ -192,7 +201,7 @@ def test_study_flags(data, tmp_path, monkeypatch):
     spec = data.draw(st.sampled_from(["spec.json", "list.json", "broken.json", "missing.json", ".", "/dev/null"]))
     argv = [spec, *_flags(data, STUDY, "study flags")]
     rc, err = _call(study.main, argv)
-    _check(rc, err, argv)
+    _check(rc, err, argv, "study")
 
 
 FRAGILITY = {"--stripes": VALUES, "--max-g": VALUES, "--period-s": VALUES, "--n-boot": VALUES,
@@ -212,4 +221,4 @@ def test_fragility_flags(data, tmp_path, monkeypatch):
     monkeypatch.setattr(fragility, "run_set", _stop)  # the study and the fits
     argv = _flags(data, FRAGILITY, "fragility flags")
     rc, err = _call(fragility.main, argv)
-    _check(rc, err, argv)
+    _check(rc, err, argv, "fragility")
