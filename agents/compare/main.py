@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
 from fpb_env.analysis.metrics import summarise
+from fpb_env.commands._help import plain_text
 from fpb_env.commands.outputs import UsageError, check_input_dir, check_input_file, check_output_dir, fail
 
 from ..evaluation import ResultCache, references
@@ -32,6 +34,9 @@ from .runs import (
 from .stats import N_BOOT, score_stats
 
 CLAIRVOYANT_BUDGET = 1000  # evaluations per record (full runs)
+MAX_PGA_G = 10.0  # [g] over twice the largest PGA recorded: a larger --pga-g is a typo
+# past these a value is a typo, not a run (its time or memory would be out of reach)
+MAX_BUDGET, MAX_BOOTSTRAP, MAX_SYNTHETIC = 100_000, 100_000, 1000
 QUICK_BUDGET = 100  # quick runs (the synthetic default)
 
 
@@ -42,14 +47,14 @@ def _pga(text: str) -> float | None:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"a PGA in g or 'unscaled', got {text!r}") from None
-    if not x > 0.0:
-        raise argparse.ArgumentTypeError(f"a PGA must be positive, got {text!r}")
+    if not 0.0 < x <= MAX_PGA_G:  # NaN too; 1e308 g overflowed the scaled record
+        raise argparse.ArgumentTypeError(f"a PGA must be in (0, {MAX_PGA_G:g}] g, got {text!r}")
     return x
 
 
 def parse(argv):
     """The options of ``fpb-env compare`` (a leading ``--`` is dropped)."""
-    p = argparse.ArgumentParser(prog="fpb-env compare", description=__doc__,
+    p = argparse.ArgumentParser(prog="fpb-env compare", description=plain_text(__doc__),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--records", nargs="*", default=None, metavar="DIR",
                    help="record folder(s); with no folder, the paper's three records shipped with the package")
@@ -88,10 +93,15 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
         check_input_dir(d, "--records")
     if not args.no_cache:
         check_output_dir(args.cache, "--cache")
-    if args.clairvoyant_budget is not None and args.clairvoyant_budget < 0:
-        raise UsageError(f"--clairvoyant-budget must be >= 0, got {args.clairvoyant_budget!r}")
-    if args.bootstrap < 1:
-        raise UsageError(f"--bootstrap must be >= 1, got {args.bootstrap!r}")
+    if args.clairvoyant_budget is not None and not 0 <= args.clairvoyant_budget <= MAX_BUDGET:
+        raise UsageError(f"--clairvoyant-budget must be in [0, {MAX_BUDGET}], got {args.clairvoyant_budget!r}")
+    if not 1 <= args.bootstrap <= MAX_BOOTSTRAP:
+        raise UsageError(f"--bootstrap must be in [1, {MAX_BOOTSTRAP}], got {args.bootstrap!r}")
+    bad = [s for s in args.seeds if not 0 <= s < 2**32]
+    if bad:
+        raise UsageError(f"--seeds are env reset seeds in [0, 2**32), got {bad[0]!r}")
+    if not 1 <= args.n_synthetic <= MAX_SYNTHETIC:
+        raise UsageError(f"--n-synthetic must be in [1, {MAX_SYNTHETIC}], got {args.n_synthetic!r}")
     tuned = None
     if args.tuned:
         path = check_input_file(args.tuned, "--tuned")
@@ -101,6 +111,7 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON: {exc}") from exc
         if not isinstance(tuned, dict):
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON (not an object)")
+        check_tuned(tuned, args.tuned)
     for p in args.rl or []:
         path = Path(p)
         if not (path.exists() or path.with_suffix(".zip").is_file()):
@@ -108,6 +119,29 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
     files = ["summary.md", "per_record.csv", "summary.csv", "results.json", "criteria.png", "pareto.png"]
     files += [] if args.tuned else ["tuned.json"]
     return out, tuned, files
+
+
+def check_tuned(tuned: dict, path: str) -> None:
+    """``tuned`` has the shape of the ``tuned.json`` that ``fpb-env compare`` writes: each key a
+    tuned controller, each value ``{"params": {name: value}}`` with the controller's tuned
+    parameter names and numbers (or strings) like those of its grid; raises :class:`UsageError`."""
+    grids = {sp.name: sp.grid for sp in specs() if sp.grid}
+    for name, entry in tuned.items():
+        where = f"--tuned {path!r}: {name!r}"
+        if name not in grids:
+            raise UsageError(f"{where} is not a tuned controller; known: {sorted(grids)}")
+        params = entry.get("params") if isinstance(entry, dict) else None
+        if not isinstance(params, dict):
+            raise UsageError(f"{where} must be an object with a \"params\" object, got {entry!r}")
+        for key, value in params.items():
+            if key not in grids[name]:
+                raise UsageError(f"{where} has no parameter {key!r}; its parameters: {sorted(grids[name])}")
+            kind = str if isinstance(grids[name][key][0], str) else float
+            ok = isinstance(value, str) if kind is str else (
+                isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value))
+            if not ok:
+                raise UsageError(f"{where}: {key} must be a {'string' if kind is str else 'finite number'}, "
+                                 f"got {value!r}")  # fmt: skip
 
 
 def _label(pga) -> str:
@@ -211,6 +245,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     if args.tuned:
         log(f"tuned parameters from {args.tuned}")
+        missing = sorted({sp.name for sp in all_specs if sp.grid} - set(tuned))
+        if missing:
+            log(f"note: --tuned {args.tuned} has no parameters for {missing}: they run with their defaults")
     else:
         train = training_suite(quick, log=log)
         log(f"tuning on {len(train)} training records ({'quick' if quick else 'full'} grids, batched)")
