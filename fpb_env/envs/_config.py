@@ -37,6 +37,7 @@ from .._compiled.layout import (
     PEAK_VP,
     peak_size,
 )
+from ..model import _validate as check
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN, STANDARD_GRAVITY
@@ -53,34 +54,18 @@ _OPTIONS = frozenset({"ground_motion", "pga_g"})
 
 
 def _range(name: str, value: Any, low: float = 0.0) -> tuple[float, float]:
-    try:
-        a, b = (float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a pair (low, high), got {value!r}") from None
-    if not (math.isfinite(a) and math.isfinite(b)) or a < low or b < a:
-        raise ValueError(f"{name} must be finite with {low} <= low <= high, got {value!r}")
-    return a, b
+    """``value`` as a pair ``low <= a <= b`` of finite numbers (``_validate.number_pair``)."""
+    return check.number_pair(name, value, low=low)
 
 
 def _nonneg(name: str, value: Any, *, positive: bool = False, allow_inf: bool = False) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    bad = math.isnan(x) or (math.isinf(x) and not allow_inf) or x < 0.0 or (positive and x == 0.0)
-    if bad:
-        need = "positive" if positive else "non-negative"
-        raise ValueError(
-            f"{name} must be {need}{'' if allow_inf else ' and finite'}, got {value!r}"
-        )
-    return x
+    """``value`` as a float >= 0 (> 0 if ``positive``); a bool or a string is refused by name."""
+    return check.non_negative(name, value, strict=positive, allow_inf=allow_inf)
 
 
 def _bool(name: str, value: Any) -> bool:
     """``value`` if it is a bool (numpy's too), else a TypeError naming ``name``."""
-    if not isinstance(value, bool | np.bool_):
-        raise TypeError(f"{name} must be a bool, got {value!r}")
-    return bool(value)
+    return check.boolean(name, value)
 
 
 def _collect_warnings(func, *args) -> list[str]:
@@ -313,6 +298,25 @@ def pick_motion(rng: np.random.Generator, options: dict[str, Any], suite,
     if pga is not None:
         gm = gm.scaled_to_pga(pga)
     return gm, record_seed
+
+
+def check_record_length(gm: GroundMotion, control_dt: float, where: str = "ground_motions") -> None:
+    """Refuse a record shorter than one control step (``ValueError`` naming the record and its
+    duration): its episode would hold no step of the record, only the free-vibration tail, and
+    end with zero peaks, as ``simulate`` refuses a record shorter than its ``dt``."""
+    if not gm.duration >= control_dt:
+        raise ValueError(
+            f"{where}: the record {gm.name!r} lasts {check.show(gm.duration)} s, shorter than one control "
+            f"step (control_dt = {check.show(control_dt)} s): no step of the episode would see it"
+        )
+
+
+def check_source_lengths(source: Any, control_dt: float) -> None:
+    """:func:`check_record_length` of every record of a resolved source (a suite, a mix or None)."""
+    suites = source.sources if isinstance(source, MotionMix) else (source,)
+    for suite in suites:
+        for gm in () if suite is None else suite.records:
+            check_record_length(gm, control_dt)
 
 
 def episode_steps(gm: GroundMotion, tail: float, control_dt: float) -> int:

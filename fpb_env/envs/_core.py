@@ -35,6 +35,7 @@ from .._compiled.layout import (
     action_map,
     episode_params,
 )
+from ..model._validate import show
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..sim.limits import check_buffers
@@ -52,6 +53,8 @@ from ._config import (
     build_model,
     build_source,
     check_options,
+    check_record_length,
+    check_source_lengths,
     control_map,
     episode_steps,
     observation_program,
@@ -119,24 +122,38 @@ class EnvConfig:
                 displacement_capacity: float = 0.6,
                 termination_penalty: float = 1000.0) -> EnvConfig:  # fmt: skip
         """Check and resolve the env's keyword arguments (the defaults are the env's)."""
-        if control not in CONTROLS:
+        if not isinstance(control, str) or control not in CONTROLS:
             raise ValueError(f"control must be one of {CONTROLS}, got {control!r}")
-        if observation not in OBSERVATIONS:
+        if not isinstance(observation, str) or observation not in OBSERVATIONS:
             raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
-        if method not in METHODS:
+        if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         per_bearing = _bool("per_bearing", per_bearing)
         if per_bearing and control == "abutment":
             raise ValueError("per_bearing applies to control='friction' or 'both', not 'abutment'")
+        # every number first, before the bridge is assembled and the records loaded
         dt = _nonneg("dt", dt, positive=True)
         control_dt = _nonneg("control_dt", control_dt, positive=True)
         sub = round(control_dt / dt)
         if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
-            raise ValueError(f"control_dt={control_dt!r} s must be an integer multiple of dt={dt!r} s")
+            raise ValueError(f"control_dt={show(control_dt)} s must be an integer multiple of dt={show(dt)} s")
         c_range = _range("friction_multiplier_range", friction_multiplier_range)
         pga = None if pga_range_g is None else _range("pga_range_g", pga_range_g)
         if pga is not None and pga[0] <= 0.0:
-            raise ValueError(f"pga_range_g must be positive, got {pga_range_g!r}")
+            raise ValueError(f"pga_range_g must be positive, got {show(pga_range_g)}")
+        obs_noise_std = _nonneg("obs_noise_std", obs_noise_std)
+        syn_duration = _nonneg("synthetic_duration", synthetic_duration, positive=True)
+        if syn_duration < control_dt:
+            raise ValueError(f"synthetic_duration = {show(syn_duration)} s is shorter than one control step "
+                             f"(control_dt = {show(control_dt)} s)")  # fmt: skip
+        tail_duration = _nonneg("tail_duration", tail_duration)
+        tau = _nonneg("actuator_tau", actuator_tau)
+        rate_limit = None if rate_limit is None else _nonneg("rate_limit", rate_limit, positive=True)
+        capacity = _nonneg("displacement_capacity", displacement_capacity, positive=True, allow_inf=True)
+        penalty = _nonneg("termination_penalty", termination_penalty)
+        shear_s = None if shear_scale is None else _nonneg("shear_scale", shear_scale, positive=True)
+        disp_s = _nonneg("disp_scale", disp_scale, positive=True)
+        force_s = None if force_scale is None else _nonneg("force_scale", force_scale, positive=True)
         from ..motion.synthetic import SITE_PRESETS
 
         if not isinstance(synthetic_site, str) or synthetic_site not in SITE_PRESETS:
@@ -151,7 +168,7 @@ class EnvConfig:
         if reward == "benchmark":
             for name, w in given:
                 if w is not None:
-                    raise ValueError(f"{name}={w!r} does not apply to reward='benchmark' (it has no "
+                    raise ValueError(f"{name}={show(w)} does not apply to reward='benchmark' (it has no "
                                      "weights); leave it unset")  # fmt: skip
         weights = tuple(_nonneg(name, d if w is None else w)
                         for (name, w), d in zip(given, DEFAULT_WEIGHTS, strict=True))  # fmt: skip
@@ -161,30 +178,23 @@ class EnvConfig:
         w_total = sum(e.normal_load for e in model.friction if e.kind == "bearing")
         if w_total <= 0.0:
             w_total = model.spec.deck_mass * model.spec.gravity
-        scales = (
-            0.1 * w_total if shear_scale is None else _nonneg("shear_scale", shear_scale, positive=True),
-            _nonneg("disp_scale", disp_scale, positive=True),
-            w_total if force_scale is None else _nonneg("force_scale", force_scale, positive=True),
-        )  # fmt: skip
+        scales = (0.1 * w_total if shear_s is None else shear_s, disp_s, w_total if force_s is None else force_s)
         assert len(scales) == N_SCALES
         controls = control_map(model, control, per_bearing, c_range)
-        tau = _nonneg("actuator_tau", actuator_tau)
         program = observation_program(model, controls.bearings, observation, scales, controls.n_act)
+        suite = build_source(ground_motions)
+        check_source_lengths(suite, control_dt)
         if observe_peaks:
             program = with_peaks(program, model, controls, scales, tau > 0.0)
         return cls(
             control=control, per_bearing=per_bearing, observation=observation,
-            obs_noise_std=_nonneg("obs_noise_std", obs_noise_std), pga_range_g=pga,
-            synthetic_duration=_nonneg("synthetic_duration", synthetic_duration, positive=True),
-            synthetic_site=synthetic_site, tail_duration=_nonneg("tail_duration", tail_duration),
+            obs_noise_std=obs_noise_std, pga_range_g=pga, synthetic_duration=syn_duration,
+            synthetic_site=synthetic_site, tail_duration=tail_duration,
             control_dt=control_dt, dt=dt, substeps=int(sub), method=method,
-            friction_multiplier_range=c_range, actuator_tau=tau,
-            rate_limit=None if rate_limit is None else _nonneg("rate_limit", rate_limit, positive=True),
+            friction_multiplier_range=c_range, actuator_tau=tau, rate_limit=rate_limit,
             reward=reward, observe_peaks=observe_peaks, weights=weights, scales=scales,
-            displacement_capacity=_nonneg("displacement_capacity", displacement_capacity,
-                                          positive=True, allow_inf=True),
-            termination_penalty=_nonneg("termination_penalty", termination_penalty),
-            model=model, suite=build_source(ground_motions), weight=float(w_total),
+            displacement_capacity=capacity, termination_penalty=penalty,
+            model=model, suite=suite, weight=float(w_total),
             controls=controls, program=program,
         )  # fmt: skip
 
@@ -195,7 +205,7 @@ def _check_mu_range(model: StructuralModel, c_range: tuple[float, float], given:
     mu_max = max(e.mu_max for e in model.friction if e.kind == "bearing")
     if not mu_max * c_range[1] < 1.0:
         raise ValueError(
-            f"friction_multiplier_range={given!r} drives the friction coefficient to "
+            f"friction_multiplier_range={show(given)} drives the friction coefficient to "
             f"mu_max x high = {mu_max:.4g} x {c_range[1]:.4g} = {mu_max * c_range[1]:.4g} >= 1; "
             f"the upper multiplier must be below {1.0 / mu_max:.4g}"
         )
@@ -270,7 +280,9 @@ class EnvCore:
         if options.get("pga_g") is not None:
             _nonneg("options['pga_g']", options["pga_g"], positive=True)
         gm = options.get("ground_motion")
-        if gm is not None and not isinstance(gm, GroundMotion):  # a bad name or type raises
+        if isinstance(gm, GroundMotion):
+            check_record_length(gm, self.config.control_dt, "options['ground_motion']")
+        elif gm is not None:  # a bad name or type raises
             pick_motion(np.random.default_rng(0), {"ground_motion": gm, "pga_g": None},
                         self.config.suite, None, 1.0, "firm")  # fmt: skip
         return options
@@ -285,6 +297,7 @@ class EnvCore:
         c = self.config
         gm, record_seed = pick_motion(rng, options, c.suite, c.pga_range_g, c.synthetic_duration,
                                       c.synthetic_site)  # fmt: skip
+        check_record_length(gm, c.control_dt, "the episode's ground motion")
         n_ctrl = episode_steps(gm, c.tail_duration, c.control_dt)
         n_steps = n_ctrl * c.substeps
         check_buffers(n_steps + 1, 8 + bytes_per_step, dt=c.dt,
