@@ -319,6 +319,13 @@ def check_source_lengths(source: Any, control_dt: float) -> None:
             check_record_length(gm, control_dt)
 
 
+def longest_record(source: Any, synthetic_duration: float) -> float:
+    """The longest record duration [s] a resolved source can draw (a suite's longest record,
+    ``synthetic_duration`` for the generator, the longest over a mix's sources)."""
+    suites = source.sources if isinstance(source, MotionMix) else (source,)
+    return max(synthetic_duration if s is None else max(gm.duration for gm in s.records) for s in suites)
+
+
 def episode_steps(gm: GroundMotion, tail: float, control_dt: float) -> int:
     """Control steps of an episode on ``gm``: the record plus the tail, at least one."""
     return max(1, math.ceil((gm.duration + tail) / control_dt - 1e-9))

@@ -10,6 +10,9 @@ record is rebuilt with ``_replace``. Units: SI; observations float32, rewards fl
 
 from __future__ import annotations
 
+import math
+import sys
+import time
 from typing import Any
 
 import numba
@@ -18,17 +21,39 @@ import numpy as np
 from .._compiled.layout import INFO_KEYS, clear_cache, entry_point, plain, vec_cache, vec_results, vec_state, vec_work
 from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step
 from .._threads import _ctl as _blas_controller
-from ..sim.limits import check_buffers
+from ..model import _validate as check
+from ..sim.limits import check_buffers, check_bytes, format_bytes
+from ._config import longest_record
 from ._core import NO_CAP, EnvCore
 from ._streams import NOISE_BLOCK, NoiseStreams
 
+PROGRESS_AFTER = 5.0  # [s] a reset running this long starts reporting its progress
+PROGRESS_EVERY = 10.0  # [s] and then reports this often
 _MASK_KEYS = tuple("_" + key for key in INFO_KEYS)
 
 
 def _positive_int(name: str, value: Any) -> int:
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
+    return check.integer(name, value, low=1)
+
+
+def _nbytes(record: Any) -> int:
+    return sum(a.nbytes for a in record if isinstance(a, np.ndarray))
+
+
+def check_rows_size(core: EnvCore, N: int) -> None:
+    """Refuse ``N`` sub-envs whose arrays would exceed the memory budget (``sim.limits``),
+    before any is allocated: the state rows, and twice the ground accelerations of the longest
+    episode a reset can draw (the drawn records and the state's ``ag`` rows)."""
+    c = core.config
+    noisy = c.obs_noise_std > 0.0
+    one = vec_state(1, core.n_act, 2 * c.model.n_dof, c.model.n_friction, core.n_obs, core.n_peak,
+                    NOISE_BLOCK if noisy else 0, core.n_sensor if noisy else 0)  # fmt: skip
+    longest = longest_record(c.suite, c.synthetic_duration)
+    n_ag = (math.ceil((longest + c.tail_duration) / c.control_dt) + 1) * c.substeps + 1
+    row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + 2 * 8 * n_ag
+    check_bytes(float(N) * row, f"FPBBridgeVectorEnv(num_envs={N})",
+                f"use fewer sub-envs (each takes about {format_bytes(row)} with episodes of up to "
+                f"{longest + c.tail_duration:.4g} s)")  # fmt: skip
 
 
 class VecRows:
@@ -42,6 +67,7 @@ class VecRows:
     def _setup_rows(self, core: EnvCore, N: int, cap: int | None) -> None:
         """The arrays of ``N`` rows; ``cap`` the time-limit cap (None: none)."""
         self._single_env = None
+        check_rows_size(core, N)
         c, m = core.config, core.config.model
         n2, q = 2 * m.n_dof, m.n_friction
         self._n_act = core.n_act
@@ -150,11 +176,30 @@ class VecRows:
         options = {} if options is None else options
         with self._one_blas_thread():
             rngs = [self._streams.prepare(i, s) for i, s in zip(index, seeds, strict=True)]
-            eps = [self.core.draw_episode(rng, options, 8 * self.num_envs) for rng in rngs]
+            eps = self._draw_all(rngs, options)
             # every reference run of these resets in one compiled call, before any row
             # changes (it may raise)
             inverses = self.core.reference_inverses(eps)
             return [self._reset_one(*args) for args in zip(index, rngs, eps, inverses, strict=True)]
+
+    def _draw_all(self, rngs: list[np.random.Generator], options: dict[str, Any]) -> list[Any]:
+        """The episodes of a reset, one per generator; a reset of many sub-envs that takes
+        long says how far it is on stderr (first after ``PROGRESS_AFTER`` s, then every
+        ``PROGRESS_EVERY`` s), so that it never goes silent for long."""
+        t0 = last = time.monotonic()
+        eps = []
+        for j, rng in enumerate(rngs):
+            eps.append(self.core.draw_episode(rng, options, 8 * self.num_envs))
+            if j % 64 == 63:
+                now = time.monotonic()
+                if now - last >= (PROGRESS_AFTER if last == t0 else PROGRESS_EVERY):
+                    last = now
+                    print(f"FPBBridgeVectorEnv: drew the records of {j + 1}/{len(rngs)} sub-envs "
+                          f"({now - t0:.0f} s)", file=sys.stderr, flush=True)  # fmt: skip
+        if last != t0 and self.core.references is not None:
+            print(f"FPBBridgeVectorEnv: running the benchmark references of {len(eps)} records",
+                  file=sys.stderr, flush=True)  # fmt: skip
+        return eps
 
     def _reset_one(self, i: int, rng: np.random.Generator, ep: Any, inverse: Any) -> dict[str, Any]:
         core = self.core

@@ -75,3 +75,15 @@ def check_buffers(n_steps: int | float, bytes_per_step: int | float, *, dt: floa
             f"use a longer dt or a shorter duration, or raise the limit with {ENV_VAR} (e.g. "
             f"{ENV_VAR}=16G)"
         )
+
+
+def check_bytes(need: int | float, what: str, how: str = "") -> None:
+    """Refuse an allocation of ``need`` bytes over :func:`max_bytes` (``ValueError`` naming
+    ``what``, the estimated bytes and the budget; ``how`` says what to lower)."""
+    limit = max_bytes()
+    if not float(need) <= limit:  # also refuses a NaN size
+        raise ValueError(
+            f"{what} would need about {format_bytes(float(need))}, over the limit of {format_bytes(limit)}; "
+            + (f"{how}, " if how else "")
+            + f"or raise the limit with {ENV_VAR} (e.g. {ENV_VAR}=16G)"
+        )
