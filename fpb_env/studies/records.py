@@ -53,7 +53,11 @@ def load_records(spec: Records) -> list[StudyRecord]:
     """
     if spec.source == "synthetic":
         from ..motion.synthetic import kanai_tajimi
+        from ..sim.limits import check_bytes
 
+        # the samples are refused before any is generated (a study asking for 10^9 records)
+        check_bytes(8.0 * spec.n * (spec.duration_s / 0.01 + 1), f"records: {spec.n} synthetic records of "
+                    f"{spec.duration_s:g} s", "ask for fewer records (records.n) or shorter ones")  # fmt: skip
         rng = np.random.default_rng(spec.seed)
         gms = [kanai_tajimi(rng, 0.4, spec.duration_s, 0.01, site=spec.site,
                             name=f"synthetic_{spec.site}_s{spec.seed}_{i:03d}") for i in range(spec.n)]  # fmt: skip

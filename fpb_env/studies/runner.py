@@ -28,6 +28,7 @@ from .records import load_records
 from .spec import Study
 from .store import StudyStore
 from .table import build_table
+from .validate import check_study
 from .work import Context
 
 __all__ = ["run", "validate"]
@@ -41,6 +42,7 @@ def validate(study: Study) -> Plan:
     (a finite, positive IM). The spec itself checked the ladder (not empty, positive) and the
     names.
     """
+    check_study(study)  # env id, env arguments, variants, controllers, size (studies.validate)
     try:
         gymnasium.spec(study.env_id)
     except gymnasium.error.Error as exc:
