@@ -85,8 +85,10 @@ def _make_env(study: Study, kwargs: dict[str, Any], where: str) -> Any:
     ``where``; the tasks run with the dense reward, so the checks do too."""
     import gymnasium
 
+    from ..envs.bridge_env import FPBBridgeEnv  # the id's entry point (_check_env_id)
+
     try:
-        return gymnasium.make(study.env_id, disable_env_checker=True, **{**kwargs, "reward": "dense"}).unwrapped
+        return FPBBridgeEnv(**{**gymnasium.spec(study.env_id).kwargs, **kwargs, "reward": "dense"})
     except (ValueError, TypeError, FileNotFoundError) as exc:
         raise ValueError(f"{where}: {exc}") from None
 
