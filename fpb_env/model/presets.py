@@ -100,20 +100,18 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
         raise ValueError(
             f"abutment_stiffness_ratio applies to the 'hinged' or 'device' configuration, got {configuration!r}"
         )
+    # checked whether or not the configuration uses them: a bad value is refused, not ignored
+    capacity = check.positive("device_capacity", overrides.get("device_capacity", DEVICE_CAPACITY))
+    node_mass = check.positive("abutment_node_mass", overrides.get("abutment_node_mass", 10.0e3))
     left = Abutment("roller")
     if configuration == "hinged":
         left = Abutment("hinge", stiffness_ratio=gamma)
     elif configuration == "device":
-        left = Abutment(
-            "device",
-            stiffness_ratio=gamma,
-            device_capacity=check.positive("device_capacity", overrides.get("device_capacity", DEVICE_CAPACITY)),
-            node_mass=check.positive("abutment_node_mass", overrides.get("abutment_node_mass", 10.0e3)),
-        )
+        left = Abutment("device", stiffness_ratio=gamma, device_capacity=capacity, node_mass=node_mass)
     damping = overrides.get("damping", v["beta"])
     if not isinstance(damping, Damping):
         damping = Damping("stiffness", beta=check.number("damping", damping, low=0.0))
-    h = overrides.get("pier_height", 8.0)  # checked by BridgeSpec, as pier_heights[i]
+    h = check.positive("pier_height", overrides.get("pier_height", 8.0))  # also for a bridge of one span
     spans = overrides.get("spans", v["spans"])
     if isinstance(spans, str | bytes) or not hasattr(spans, "__iter__"):
         raise TypeError(f"spans must be a sequence of span lengths [m], got {spans!r}")

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model import _validate as check
 from ..units import STANDARD_GRAVITY
 
 
@@ -64,16 +65,9 @@ class GroundMotion:
                 f"acceleration of ground motion {self.name!r} has a non-finite value "
                 f"{acc[i]!r} at sample {i}"
             )
-        if isinstance(self.dt, bool | np.bool_):
-            raise TypeError(f"dt must be a number, got {self.dt!r}")
-        try:
-            dt = float(self.dt)
-        except (TypeError, ValueError) as exc:
-            raise TypeError(f"dt must be a number, got {self.dt!r}") from exc
-        if not np.isfinite(dt) or dt <= 0.0:
-            raise ValueError(f"dt must be positive and finite, got {self.dt!r}")
+        dt = check.positive("dt", self.dt)
         if not np.isfinite((acc.size - 1) * dt):
-            raise ValueError(f"dt = {self.dt!r} s over {acc.size} samples gives an infinite duration")
+            raise ValueError(f"dt = {check.show(self.dt)} s over {acc.size} samples gives an infinite duration")
         if self.metadata is not None and not isinstance(self.metadata, Mapping):
             raise TypeError(f"metadata must be a mapping or None, got {self.metadata!r}")
         acc.setflags(write=False)
@@ -288,23 +282,13 @@ class GroundMotion:
 
 
 def _real(name: str, value: Any) -> float:
-    """``value`` as a float (NaN and inf allowed: the caller checks the range)."""
-    if isinstance(value, bool | np.bool_):
-        raise TypeError(f"{name} must be a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a number, got {value!r}") from exc
+    """``value`` as a float (NaN and inf allowed: the caller checks the range); a bool or a
+    string is refused by name."""
+    if not check.is_number(value):
+        check.number(name, value)  # raises the named ArgumentTypeError
+    return float(value)
 
 
 def _positive(name: str, value: float) -> float:
     """``value`` as a float, or ValueError naming ``name`` if it is not finite and > 0."""
-    if isinstance(value, bool | np.bool_):
-        raise TypeError(f"{name} must be a positive finite number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from exc
-    if not np.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return v
+    return check.positive(name, value)

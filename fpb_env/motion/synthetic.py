@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from ..model._validate import number, show
 from ..sim.limits import check_buffers  # a leaf module (stdlib only): no cycle
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
@@ -60,17 +61,10 @@ OMEGA_F_RATIO = 0.1  # [-] omega_f / omega_g
 
 
 def _num(name: str, value: Any, *, positive: bool = True, allow_zero: bool = False) -> float:
-    if isinstance(value, bool | np.bool_):
-        raise TypeError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+    v = number(name, value)  # a bool or a string is refused by name
     if positive and (v < 0.0 or (v == 0.0 and not allow_zero)):
         need = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name} must be {need}, got {value!r}")
+        raise ValueError(f"{name} must be {need}, got {show(value)}")
     return v
 
 

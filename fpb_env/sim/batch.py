@@ -13,6 +13,7 @@ import numpy as np
 
 from .._compiled.kernel import CHUNK_STRIDE, run_batch
 from .._compiled.layout import clear_cache, entry_point, history, plain, solver_cache, solver_work
+from ..model import _validate as check
 from .limits import check_buffers
 from .simulator import Stepper, bytes_per_step
 from .state_access import StateAccess
@@ -36,8 +37,7 @@ class BatchStepper(StateAccess):
     """
 
     def __init__(self, bridge, dt: float, n_bridges: int, method: str = "exact", linear: str = "auto") -> None:
-        if isinstance(n_bridges, bool) or not isinstance(n_bridges, int | np.integer) or n_bridges < 1:
-            raise ValueError(f"n_bridges must be a positive integer, got {n_bridges!r}")
+        check.integer("n_bridges", n_bridges, low=1)
         self.single = Stepper(bridge, dt, method, linear=linear)
         self.model = self.single.model
         self.dt = self.single.dt

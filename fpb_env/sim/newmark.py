@@ -28,6 +28,7 @@ import time as _time
 import numpy as np
 
 from .._compiled.newmark_kernel import REGULARISATIONS, _run
+from ..model import _validate as check
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN
@@ -118,12 +119,11 @@ def simulate_newmark(
         )
     if not isinstance(ground_motion, GroundMotion):
         raise TypeError(f"ground_motion must be a GroundMotion, got {type(ground_motion).__name__}")
-    dt = float(dt)
-    if not np.isfinite(dt) or dt <= 0:
-        raise ValueError(f"dt must be positive and finite, got {dt!r}")
-    if not yield_disp > 0 or not v_eps > 0:
-        raise ValueError("yield_disp and v_eps must be positive")
-    T = ground_motion.duration if duration is None else float(duration)
+    dt = check.positive("dt", dt)
+    yield_disp, v_eps = check.positive("yield_disp", yield_disp), check.positive("v_eps", v_eps)
+    tol = check.positive("tol", tol)
+    max_iter = check.integer("max_iter", max_iter, low=1)
+    T = ground_motion.duration if duration is None else check.positive("duration", duration)
     n_steps = int(np.floor(T / dt + 1e-9))
     t = np.arange(n_steps + 1) * dt
     ag = np.ascontiguousarray(ground_motion.sample(t))

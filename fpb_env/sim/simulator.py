@@ -9,7 +9,6 @@ Initial conditions: at rest, ``f[0] = 0``, all friction elements stuck.
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
@@ -31,6 +30,7 @@ from .._compiled.layout import (
 from .._compiled.linalg import _mul
 from .._compiled.shear_balance import EXACT, PAPER
 from .._threads import single_blas
+from ..model import _validate as check
 from ..model.assembly import StructuralModel, assemble
 from ..model.bridge import BridgeSpec
 from ..model.modal import modal_analysis
@@ -54,21 +54,14 @@ def as_model(bridge: BridgeSpec | StructuralModel) -> StructuralModel:
 
 
 def _number(name: str, value) -> float:
-    """``value`` as a positive finite float, else a ValueError naming ``name``."""
-    try:
-        x = float(value) if not isinstance(value, bool | np.bool_) else math.nan
-    except (TypeError, ValueError):
-        x = math.nan
-    if not (np.isfinite(x) and x > 0.0):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
-    return x
+    """``value`` as a positive finite float, else a ValueError naming ``name`` (a bool or a
+    string: ``_validate.ArgumentTypeError``, a ValueError too)."""
+    return check.positive(name, value)
 
 
 def _count(name: str, value) -> int:
     """``value`` as a positive int, else a ValueError naming ``name``."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < 1:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-    return int(value)
+    return check.integer(name, value, low=1)
 
 
 def bytes_per_step(n2: int, q: int) -> int:

@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..model import _validate as check
 from ..model.bridge import BridgeSpec
 
 __all__ = ["DEFAULT_PERIOD", "ControllerSpec", "Ladder", "Records", "Study", "Variant"]
@@ -43,18 +43,14 @@ def _name(where: str, value: Any) -> str:
 
 
 def _number(where: str, value: Any, positive: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ValueError(f"{where} must be a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x) or (positive and x <= 0.0):
-        raise ValueError(f"{where} must be a finite {'positive ' if positive else ''}number, got {value!r}")
+    x = check.number(where, value)  # a bool or a string: ArgumentTypeError, a ValueError too
+    if positive and x <= 0.0:
+        raise ValueError(f"{where} must be a finite positive number, got {check.show(value)}")
     return x
 
 
 def _count(where: str, value: Any, minimum: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ValueError(f"{where} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return check.integer(where, value, low=minimum)
 
 
 @dataclass(frozen=True)
