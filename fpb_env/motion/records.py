@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model._validate import positive
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
 
@@ -219,7 +220,7 @@ def load_single_column(
         "dt",
         path,
         {
-            "the dt argument": None if dt is None else _parse_dt(str(dt), path, None),
+            "the dt argument": None if dt is None else positive("dt", dt),  # a bool or a string is refused
             f"the header (line {hdt[1]})" if hdt else "header": (
                 _parse_dt(hdt[0], path, hdt[1]) if hdt else None
             ),
