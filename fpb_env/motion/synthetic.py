@@ -125,6 +125,7 @@ def harmonic(
 
 def jennings_envelope(t: np.ndarray, t1: float, t2: float, c: float) -> np.ndarray:
     """Jennings-type time envelope [-]: ``(t/t1)^2``, then 1, then ``exp(-c (t - t2))``."""
+    t1, t2, c = (_num(k, v, allow_zero=True) for k, v in (("t1", t1), ("t2", t2), ("c", c)))
     t = np.asarray(t, dtype=float)
     rise = np.ones_like(t) if t1 == 0.0 else np.clip(t / t1, 0.0, 1.0) ** 2
     return np.where(t > t2, np.exp(-c * (t - t2)), rise)

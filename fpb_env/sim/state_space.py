@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from ..model import _validate as check
 from ..model.assembly import StructuralModel
 
 
@@ -71,9 +72,7 @@ def foh_matrices(A: np.ndarray, G: np.ndarray, tau: float) -> tuple[np.ndarray, 
 
 def discretize(system: ContinuousSystem, dt: float) -> DiscreteSystem:
     """Exact discretisation of eq. 9 with loads linear in each step (eq. 15)."""
-    dt = float(dt)
-    if not np.isfinite(dt) or dt <= 0.0:
-        raise ValueError(f"dt must be positive and finite, got {dt!r}")
+    dt = check.positive("dt", dt)  # a bool or a string is refused by name
     G = np.column_stack([system.B_f, system.B_g])
     Phi, G1, G2 = foh_matrices(system.A, G, dt)
     B1 = G2 / dt
