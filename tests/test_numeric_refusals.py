@@ -127,8 +127,8 @@ def test_every_public_callable_is_covered():
     missing = []
     for name, obj in _public_callables():
         sig = inspect.signature(obj)
-        req = [p.name for p in sig.parameters.values()
-               if p.default is p.empty and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD) and p.name != "self"]  # fmt: skip
+        req = [p.name for p in sig.parameters.values() if p.default is p.empty
+               and p.kind not in (p.VAR_POSITIONAL, p.VAR_KEYWORD) and p.name != "self"]  # fmt: skip
         if set(req) - set(REQUIRED.get(name, {})):
             missing.append((name, req))
     assert not missing, f"add valid required arguments to REQUIRED: {missing}"
@@ -234,7 +234,8 @@ def test_paper_bridge_numeric_overrides_refuse_bools_and_strings():
                 continue
             for bad in BAD:
                 value = (30.0, bad, 30.0) if name == "spans" else bad
-                _refuses(lambda: fpb_env.paper_bridge(config, **{name: value}), name, bad)
+                kw = {name: value}
+                _refuses(lambda c=config, kw=kw: fpb_env.paper_bridge(c, **kw), name, bad)
 
 
 def _spec_cases():

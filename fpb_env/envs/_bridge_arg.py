@@ -16,6 +16,7 @@ import types
 import typing
 from typing import Any
 
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel, assemble
 from ..model.bridge import BridgeSpec
 from ..model.presets import paper_bridge
@@ -42,7 +43,7 @@ def build_model(control: str, bridge: Any) -> StructuralModel:
         spec = paper_bridge(kw.pop("configuration", default), **kw)
     else:
         raise TypeError(
-            f"bridge must be a BridgeSpec, a configuration name, a dict or None, got {bridge!r}"
+            f"bridge must be a BridgeSpec, a configuration name, a dict or None, got {_show(bridge)}"
         )
     model = assemble(spec)
     if control in ("abutment", "both") and model.device_index is None:
@@ -57,12 +58,12 @@ def spec_from_fields(data: dict[str, Any]) -> BridgeSpec:
     try:
         return _build(BridgeSpec, data, "bridge")
     except (TypeError, KeyError) as exc:
-        raise TypeError(f"bridge: not the fields of a BridgeSpec ({exc}), got {data!r}") from None
+        raise TypeError(f"bridge: not the fields of a BridgeSpec ({exc}), got {_show(data)}") from None
 
 
 def _build(cls: type, data: Any, where: str) -> Any:
     if not isinstance(data, dict):
-        raise TypeError(f"{where} must be a dict of the fields of {cls.__name__}, got {data!r}")
+        raise TypeError(f"{where} must be a dict of the fields of {cls.__name__}, got {_show(data)}")
     hints = typing.get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls) if f.init}
     unknown = set(data) - names
@@ -88,6 +89,6 @@ def _value(tp: Any, value: Any, where: str) -> Any:
             for c in classes:
                 if set(value) == {f.name for f in dataclasses.fields(c) if f.init}:
                     return _build(c, value, where)
-            raise TypeError(f"{where}: {value!r} matches none of {[c.__name__ for c in classes]}")
+            raise TypeError(f"{where}: {_show(value)} matches none of {[c.__name__ for c in classes]}")
         return value
     return value

@@ -38,6 +38,7 @@ from .._compiled.layout import (
     peak_size,
 )
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN, STANDARD_GRAVITY
@@ -241,7 +242,7 @@ def check_options(options: Any) -> dict[str, Any]:
     """``options`` of ``reset`` as a dict; unknown keys raise ``ValueError``."""
     options = {} if options is None else options
     if not isinstance(options, dict):
-        raise TypeError(f"options must be a dict or None, got {options!r}")
+        raise TypeError(f"options must be a dict or None, got {_show(options)}")
     unknown = set(options) - _OPTIONS
     if unknown:
         raise ValueError(f"unknown reset option(s) {sorted(unknown)}; known: {sorted(_OPTIONS)}")

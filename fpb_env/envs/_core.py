@@ -36,6 +36,7 @@ from .._compiled.layout import (
     episode_params,
 )
 from ..model._validate import show
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..sim.limits import check_buffers
@@ -158,7 +159,7 @@ class EnvConfig:
 
         if not isinstance(synthetic_site, str) or synthetic_site not in SITE_PRESETS:
             raise ValueError(
-                f"synthetic_site must be one of {sorted(SITE_PRESETS)}, got {synthetic_site!r}"
+                f"synthetic_site must be one of {sorted(SITE_PRESETS)}, got {_show(synthetic_site)}"
             )
         if not isinstance(reward, str) or reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")

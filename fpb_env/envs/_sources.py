@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model._validate import show as _show
 from ..motion.ground_motion import GroundMotion
 
 _FEMA = {"fema-farfield": "farfield", "fema-nearfield": "nearfield"}
@@ -72,7 +73,7 @@ def build_suite(source: Any, name: str = "ground_motions"):
     if isinstance(source, (list, tuple)):
         for i, gm in enumerate(source):
             if not isinstance(gm, GroundMotion):
-                raise TypeError(f"{name}[{i}] must be a GroundMotion, got {gm!r}")
+                raise TypeError(f"{name}[{i}] must be a GroundMotion, got {_show(gm)}")
         return GroundMotionSuite(tuple(source), "custom")
     raise TypeError(
         f"{name} must be a str, a path, a GroundMotion, a list of them, a GroundMotionSuite or a "
@@ -141,7 +142,7 @@ def build_source(ground_motions: Any):
         raise ValueError("ground_motions['mix'] is missing: a mix is {'mix': [source, ...], 'p': [...]}")
     mix = ground_motions["mix"]
     if not isinstance(mix, (list, tuple)) or not mix:
-        raise ValueError(f"ground_motions['mix'] must be a non-empty list of sources, got {mix!r}")
+        raise ValueError(f"ground_motions['mix'] must be a non-empty list of sources, got {_show(mix)}")
     sources, labels = [], []
     for i, src in enumerate(mix):
         where = f"ground_motions['mix'][{i}]"
@@ -162,7 +163,7 @@ def _probabilities(p: Any, n: int) -> tuple[float, ...]:
     """The checked ``ground_motions['p']`` of ``n`` sources (None: equally likely)."""
     if p is None:
         return (1.0 / n,) * n
-    bad = f"ground_motions['p'] must be a list of {n} probabilities (one per source, >= 0, sum 1), got {p!r}"
+    bad = f"ground_motions['p'] must be a list of {n} probabilities (one per source, >= 0, sum 1), got {_show(p)}"
     if isinstance(p, (str, bytes, Mapping)) or not hasattr(p, "__len__") or len(p) != n:
         raise ValueError(bad)
     try:
@@ -172,5 +173,5 @@ def _probabilities(p: Any, n: int) -> tuple[float, ...]:
     if any(isinstance(x, bool) or not math.isfinite(v) or v < 0.0 for x, v in zip(p, vals, strict=True)):
         raise ValueError(bad)
     if abs(math.fsum(vals) - 1.0) > P_TOLERANCE:
-        raise ValueError(f"ground_motions['p'] must sum to 1, got {p!r} (sum {math.fsum(vals):.12g})")
+        raise ValueError(f"ground_motions['p'] must sum to 1, got {_show(p)} (sum {math.fsum(vals):.12g})")
     return vals

@@ -22,6 +22,7 @@ from .._compiled.layout import INFO_KEYS, clear_cache, entry_point, plain, vec_c
 from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step
 from .._threads import _ctl as _blas_controller
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..sim.limits import check_buffers, check_bytes, format_bytes
 from ._config import longest_record
 from ._core import NO_CAP, EnvCore
@@ -172,7 +173,7 @@ class VecRows:
         index = [int(i) for i in index]
         seeds = [None] * len(index) if seeds is None else list(seeds)
         if len(seeds) != len(index):
-            raise ValueError(f"seeds must have one entry per index ({len(index)}), got {seeds!r}")
+            raise ValueError(f"seeds must have one entry per index ({len(index)}), got {_show(seeds)}")
         options = {} if options is None else options
         with self._one_blas_thread():
             rngs = [self._streams.prepare(i, s) for i, s in zip(index, seeds, strict=True)]
@@ -242,7 +243,7 @@ class VecRows:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(
-                f"actions must be an array of shape ({N}, {n_act}), got {actions!r}"
+                f"actions must be an array of shape ({N}, {n_act}), got {_show(actions)}"
             ) from None
         if a.shape != (N, n_act):
             if n_act == 1 and a.shape == (N,):
@@ -264,7 +265,7 @@ class VecRows:
             active = self._all
         elif not (isinstance(active, np.ndarray) and active.dtype == np.bool_
                   and active.shape == (self.num_envs,)):  # fmt: skip
-            raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got {active!r}")
+            raise ValueError(f"active must be a bool array of shape ({self.num_envs},), got {_show(active)}")
         elif not active.flags.c_contiguous:
             active = np.ascontiguousarray(active)
         if self._ep.noise_std > 0.0:

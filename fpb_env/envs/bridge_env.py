@@ -30,6 +30,7 @@ import numpy as np
 
 from .._compiled.env_kernels import _post, _prepare
 from .._compiled.layout import N_INFO, N_OUT, entry_point, plain
+from ..model._validate import show as _show
 from ..model.bridge import BridgeSpec
 from ..motion.ground_motion import GroundMotion
 from ..sim.results import SimulationResult
@@ -88,7 +89,7 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
+                f"got {_show(render_mode)}"
             )
         kwargs = dict(locals())
         for key in ("self", "render_mode", "__class__"):
@@ -209,7 +210,7 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
             a = self._checked_action(action)
         core, out = self.core, self._out
         if not self._prepare[a.dtype](a, self._a_prev, self._level, self._k_amap, self._cap, out):
-            raise ValueError(f"action must be finite, got {action!r}")
+            raise ValueError(f"action must be finite, got {_show(action)}")
         sub = self.substeps
         off = self._k * sub
         st = self.stepper
@@ -235,11 +236,11 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(
-                f"action must be an array of shape {self._act_shape}, got {action!r}"
+                f"action must be an array of shape {self._act_shape}, got {_show(action)}"
             ) from None
         if a.shape != self._act_shape and not (a.shape == () and self._act_shape == (1,)):
             raise ValueError(
-                f"action must have shape {self._act_shape}, got shape {a.shape}: {action!r}"
+                f"action must have shape {self._act_shape}, got shape {a.shape}: {_show(action)}"
             )
         self._action[:] = a
         return self._action

@@ -41,6 +41,7 @@ from .._compiled.layout import (
 )
 from .._compiled.vec_kernel import vec_step_measured
 from ..analysis.metrics import GAUSS_POINTS, W_REFERENCE
+from ..model._validate import show as _show
 from ..sim.state_space import foh_matrices
 from ._config import peaks_dict
 from .vector_env import FPBBridgeVectorEnv
@@ -116,7 +117,7 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
 
     def __init__(self, num_envs: int = 1, *, accumulate: bool = True, **kwargs: Any) -> None:
         if not isinstance(accumulate, bool | np.bool_):
-            raise TypeError(f"accumulate must be a bool, got {accumulate!r}")
+            raise TypeError(f"accumulate must be a bool, got {_show(accumulate)}")
         self.accumulate = bool(accumulate)
         super().__init__(num_envs, **kwargs)
 

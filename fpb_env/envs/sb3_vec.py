@@ -27,6 +27,7 @@ import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
 from .._compiled.layout import INFO_KEYS
+from ..model._validate import show as _show
 from ._config import _bool
 from .vector_env import FPBBridgeVectorEnv
 
@@ -140,7 +141,7 @@ class FPBBridgeSB3VecEnv(VecEnv):
         state) are read-only: they were compiled into the vector env at construction."""
         if attr_name in _PER_ENV or hasattr(self.venv.single_env, attr_name):
             raise AttributeError(
-                f"{attr_name!r} is part of the env's configuration or state and cannot be set "
+                f"{_show(attr_name)} is part of the env's configuration or state and cannot be set "
                 "on a running FPBBridgeSB3VecEnv; build a new one with the wanted kwargs"
             )
         for i in self._get_indices(indices):
@@ -165,7 +166,7 @@ class FPBBridgeSB3VecEnv(VecEnv):
             return [None] * len(idx)
         raise AttributeError(
             f"FPBBridgeSB3VecEnv supports env_method 'reset', 'get_wrapper_attr', 'render' "
-            f"and 'close', got {method_name!r}"
+            f"and 'close', got {_show(method_name)}"
         )
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper],
@@ -204,7 +205,7 @@ def make_sb3_vec_env(id_or_kwargs: str | Mapping[str, Any] = "fpb_env/FPBBridge-
         spec = gym.spec(env_id)
         if spec.entry_point != "fpb_env.envs.bridge_env:FPBBridgeEnv":
             raise ValueError(
-                f"{id_or_kwargs!r} is not an FPBBridgeEnv id (entry point {spec.entry_point!r})"
+                f"{_show(id_or_kwargs)} is not an FPBBridgeEnv id (entry point {_show(spec.entry_point)})"
             )
         kwargs = {**spec.kwargs, **overrides}
         cap = spec.max_episode_steps
@@ -213,7 +214,7 @@ def make_sb3_vec_env(id_or_kwargs: str | Mapping[str, Any] = "fpb_env/FPBBridge-
         cap = kwargs.pop("max_episode_steps", None)
     else:
         raise TypeError(
-            f"id_or_kwargs must be an env id or a kwargs mapping, got {id_or_kwargs!r}"
+            f"id_or_kwargs must be an env id or a kwargs mapping, got {_show(id_or_kwargs)}"
         )
     env = FPBBridgeSB3VecEnv(n_envs, step_info=step_info, max_episode_steps=cap, **kwargs)
     env.seed(seed)

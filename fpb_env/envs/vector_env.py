@@ -32,6 +32,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from .._threads import openmp_wait_defaults
+from ..model._validate import show as _show
 from ._core import EnvConfig, EnvCore, warn
 from ._streams import NOISE_BLOCK
 from ._vec_rows import VecRows, _positive_int
@@ -126,10 +127,10 @@ class FPBBridgeVectorEnv(VecRows, VectorEnv):
         except ValueError:
             raise ValueError(
                 f"autoreset_mode must be one of {[m.value for m in AutoresetMode]}, "
-                f"got {autoreset_mode!r}"
+                f"got {_show(autoreset_mode)}"
             ) from None
         if render_mode is not None:
-            raise ValueError(f"render_mode must be None for the vector env, got {render_mode!r}")
+            raise ValueError(f"render_mode must be None for the vector env, got {_show(render_mode)}")
         cap = None
         if max_episode_steps is not None:
             if isinstance(max_episode_steps, bool) or not isinstance(
@@ -137,7 +138,7 @@ class FPBBridgeVectorEnv(VecRows, VectorEnv):
             ) or max_episode_steps < 1:  # fmt: skip
                 raise ValueError(
                     "max_episode_steps must be a positive integer or None, "
-                    f"got {max_episode_steps!r}"
+                    f"got {_show(max_episode_steps)}"
                 )
             cap = int(max_episode_steps)
         self.core = core = EnvCore(EnvConfig.resolve(**kwargs))  # checks every argument
@@ -185,7 +186,7 @@ class FPBBridgeVectorEnv(VecRows, VectorEnv):
         if mask is not None:
             if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (N,):
                 raise ValueError(
-                    f"options['reset_mask'] must be a bool array of shape ({N},), got {mask!r}"
+                    f"options['reset_mask'] must be a bool array of shape ({N},), got {_show(mask)}"
                 )
             if not mask.any():
                 raise ValueError("options['reset_mask'] must select at least one sub-env")

@@ -15,6 +15,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from ..model._validate import show as _show
+
 
 class DiscreteLevels(gym.ActionWrapper):
     """``Discrete(k)`` actions, each a fixed level of the wrapped env's controls.
@@ -41,11 +43,11 @@ class DiscreteLevels(gym.ActionWrapper):
         super().__init__(env)
         box = env.action_space
         if not isinstance(box, spaces.Box) or box.shape is None or len(box.shape) != 1:
-            raise TypeError(f"DiscreteLevels needs a 1-D Box action space, got {box!r}")
+            raise TypeError(f"DiscreteLevels needs a 1-D Box action space, got {_show(box)}")
         n_act = box.shape[0]
         if isinstance(levels, (int, np.integer)) and not isinstance(levels, bool):
             if levels < 2:
-                raise ValueError(f"levels must be >= 2, got {levels!r}")
+                raise ValueError(f"levels must be >= 2, got {_show(levels)}")
             table = np.repeat(np.linspace(0.0, 1.0, int(levels))[:, None], n_act, axis=1)
         else:
             try:
@@ -53,13 +55,13 @@ class DiscreteLevels(gym.ActionWrapper):
             except (TypeError, ValueError):
                 raise ValueError(
                     f"levels must be an int or a sequence of scalars or length-{n_act} rows, "
-                    f"got {levels!r}"
+                    f"got {_show(levels)}"
                 ) from None
             if not rows:
                 raise ValueError("levels must not be empty")
             table = np.array(rows)
         if not np.all(np.isfinite(table)) or table.min() < 0.0 or table.max() > 1.0:
-            raise ValueError(f"levels must lie in [0, 1], got {levels!r}")
+            raise ValueError(f"levels must lie in [0, 1], got {_show(levels)}")
         self.levels = table
         self._actions = (2.0 * table - 1.0).astype(np.float32)
         self.action_space = spaces.Discrete(len(table))
@@ -68,5 +70,5 @@ class DiscreteLevels(gym.ActionWrapper):
         """The Box action of level index ``action``."""
         i = int(action)
         if not 0 <= i < len(self._actions):
-            raise ValueError(f"action must be in [0, {len(self._actions)}), got {action!r}")
+            raise ValueError(f"action must be in [0, {len(self._actions)}), got {_show(action)}")
         return self._actions[i].copy()

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from . import _validate as check
+from ._validate import show as _show
 from .friction import CoulombFriction, FrictionLaw, MokhaFriction
 
 # Plausible ranges of a real bridge, in SI. Outside them a spec is still built, with a warning
@@ -54,8 +55,8 @@ def _length(name: str, value: float) -> float:
     x = check.positive(name, value)
     low, high = LENGTH_LIMITS
     if not low <= x <= high:
-        raise ValueError(f"{name} = {value!r} m is outside [{low:g}, {high:g}] m, beyond what the float64 assembly "
-                         "of the member matrices supports")  # fmt: skip
+        raise ValueError(f"{name} = {_show(value)} m is outside [{low:g}, {high:g}] m, beyond what the float64 "
+                         "assembly of the member matrices supports")  # fmt: skip
     return x
 
 
@@ -120,7 +121,7 @@ class Bearing:
         object.__setattr__(self, "radius", _positive("radius", self.radius, allow_inf=True))
         _plausible("radius", "radius", self.radius)
         if not isinstance(self.friction, CoulombFriction | MokhaFriction):
-            raise TypeError(f"friction must be CoulombFriction or MokhaFriction, got {self.friction!r}")
+            raise TypeError(f"friction must be CoulombFriction or MokhaFriction, got {_show(self.friction)}")
         if self.vertical_load is not None:
             object.__setattr__(self, "vertical_load", _positive("vertical_load", self.vertical_load))
             _plausible("vertical_load", "vertical_load", self.vertical_load)
@@ -190,7 +191,7 @@ class Damping:
             value = getattr(self, name)
             x = check.number(f"damping {name}", value)
             if x < 0.0:
-                raise ValueError(f"damping {name} must be non-negative and finite, got {x!r}")
+                raise ValueError(f"damping {name} must be non-negative and finite, got {_show(x)}")
             object.__setattr__(self, name, x)
         # beyond these, C overwhelms K and M: overdamped in every mode, and exp(A dt) overflows
         check.warn_outside("damping beta", self.beta, 0.0, 1.0, "s", "the model may be degenerate")
@@ -255,13 +256,13 @@ class BridgeSpec:
     def __post_init__(self) -> None:
         for name in ("spans", "pier_heights", "bearings"):
             if isinstance(getattr(self, name), str | bytes) or not hasattr(getattr(self, name), "__iter__"):
-                raise TypeError(f"{name} must be a sequence, got {getattr(self, name)!r}")
+                raise TypeError(f"{name} must be a sequence, got {_show(getattr(self, name))}")
         for name, cls in (("deck", MemberSection), ("pier", MemberSection), ("left_abutment", Abutment),
                           ("right_abutment", Abutment), ("damping", Damping)):  # fmt: skip
             if not isinstance(getattr(self, name), cls):
-                raise TypeError(f"{name} must be a {cls.__name__}, got {getattr(self, name)!r}")
+                raise TypeError(f"{name} must be a {cls.__name__}, got {_show(getattr(self, name))}")
         if not all(isinstance(b, Bearing) for b in self.bearings):
-            raise TypeError(f"bearings must hold Bearing objects, got {self.bearings!r}")
+            raise TypeError(f"bearings must hold Bearing objects, got {_show(self.bearings)}")
         spans = tuple(_length(f"spans[{i}]", s) for i, s in enumerate(self.spans))
         if len(spans) < 1:
             raise ValueError("spans must hold at least one span length")
@@ -277,15 +278,15 @@ class BridgeSpec:
         object.__setattr__(self, "bearings", tuple(self.bearings))
         object.__setattr__(self, "weight_ratio", _positive("weight_ratio", self.weight_ratio))
         if not WEIGHT_RATIO_LIMITS[0] <= self.weight_ratio <= WEIGHT_RATIO_LIMITS[1]:
-            raise ValueError(f"weight_ratio = {self.weight_ratio!r} is outside {list(WEIGHT_RATIO_LIMITS)}: the deck "
-                             "mass it scales would not assemble in float64")  # fmt: skip
+            raise ValueError(f"weight_ratio = {_show(self.weight_ratio)} is outside {list(WEIGHT_RATIO_LIMITS)}: "
+                             "the deck mass it scales would not assemble in float64")  # fmt: skip
         object.__setattr__(self, "gravity", _positive("gravity", self.gravity))
         object.__setattr__(self, "scale_bearing_loads", check.boolean("scale_bearing_loads", self.scale_bearing_loads))
         object.__setattr__(self, "name", check.text("name", self.name))
         for name in ("elements_per_span", "elements_per_pier"):
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-                raise ValueError(f"{name} must be a positive integer, got {n!r}")
+                raise ValueError(f"{name} must be a positive integer, got {_show(n)}")
         self._check_size()
         for i, x in enumerate(spans):
             _plausible(f"spans[{i}]", "span", x)
@@ -294,9 +295,9 @@ class BridgeSpec:
         _plausible("weight_ratio", "weight_ratio", self.weight_ratio)
         _plausible("gravity", "gravity", self.gravity)
         if not isinstance(self.mass_model, str) or self.mass_model not in ("consistent", "lumped"):
-            raise ValueError(f"mass_model must be 'consistent' or 'lumped', got {self.mass_model!r}")
+            raise ValueError(f"mass_model must be 'consistent' or 'lumped', got {_show(self.mass_model)}")
         if not isinstance(self.ground_load, str) or self.ground_load not in ("free", "complete"):
-            raise ValueError(f"ground_load must be 'free' or 'complete', got {self.ground_load!r}")
+            raise ValueError(f"ground_load must be 'free' or 'complete', got {_show(self.ground_load)}")
         if not heights and self.left_abutment.kind == "roller" and self.right_abutment.kind == "roller":
             raise ValueError("a single span on two rollers has no horizontal support")
 
@@ -313,8 +314,8 @@ class BridgeSpec:
         need = 10.0 * 8.0 * n_state**2
         if need > max_bytes():
             raise ValueError(
-                f"elements_per_span = {self.elements_per_span!r} and elements_per_pier = "
-                f"{self.elements_per_pier!r} make about {n_state:.0f} states, whose matrices would need "
+                f"elements_per_span = {_show(self.elements_per_span)} and elements_per_pier = "
+                f"{_show(self.elements_per_pier)} make about {n_state:.0f} states, whose matrices would need "
                 f"{format_bytes(need)}, over the limit of {format_bytes(max_bytes())} (FPB_ENV_MAX_BYTES)"
             )
 

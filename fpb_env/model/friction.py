@@ -17,12 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _validate as check
+from ._validate import show as _show
 
 
 def _check_mu(name: str, value: float) -> float:
     mu = check.number(name, value)
     if not (0.0 <= mu < 1.0) or not math.isfinite(mu):
-        raise ValueError(f"{name} must be in [0, 1), got {value!r}")
+        raise ValueError(f"{name} must be in [0, 1), got {_show(value)}")
     return mu
 
 
@@ -83,10 +84,10 @@ class MokhaFriction:
         mu_max = _check_mu("mu_max", self.mu_max)
         mu_min = _check_mu("mu_min", self.mu_min)
         if mu_min > mu_max:
-            raise ValueError(f"mu_min must not exceed mu_max, got mu_min={mu_min!r} > mu_max={mu_max!r}")
+            raise ValueError(f"mu_min must not exceed mu_max, got mu_min={_show(mu_min)} > mu_max={_show(mu_max)}")
         rate = check.number("rate", self.rate)
         if not math.isfinite(rate) or rate < 0.0:
-            raise ValueError(f"rate must be non-negative and finite, got {self.rate!r}")
+            raise ValueError(f"rate must be non-negative and finite, got {_show(self.rate)}")
         object.__setattr__(self, "mu_max", mu_max)
         object.__setattr__(self, "mu_min", mu_min)
         object.__setattr__(self, "rate", rate)
@@ -103,14 +104,14 @@ FrictionLaw = CoulombFriction | MokhaFriction
 def friction_from_dict(data: dict) -> FrictionLaw:
     """Build a friction law from ``{"law": "coulomb", "mu": ...}`` or ``{"law": "mokha", ...}``."""
     if not isinstance(data, dict):
-        raise TypeError(f"friction must be a dict such as {{'law': 'coulomb', 'mu': 0.05}}, got {data!r}")
+        raise TypeError(f"friction must be a dict such as {{'law': 'coulomb', 'mu': 0.05}}, got {_show(data)}")
     law = str(data.get("law", "")).lower()
     need = {"coulomb": ("mu",), "mokha": ("mu_max", "mu_min")}.get(law, ())
     missing = [k for k in need if k not in data]
     if law == "mokha" and "a_s_per_m" not in data and "rate" not in data:
         missing.append("rate")
     if missing:
-        raise ValueError(f"friction law {law!r} needs {missing}, got {data!r}")
+        raise ValueError(f"friction law {_show(law)} needs {missing}, got {_show(data)}")
     if law == "coulomb":
         return CoulombFriction(data["mu"])
     if law == "mokha":

@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 from . import _validate as check
+from ._validate import show as _show
 from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
 from .friction import CoulombFriction, FrictionLaw, MokhaFriction
 
@@ -81,13 +82,13 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
     v = VARIANTS[variant]
     friction: FrictionLaw | str = overrides.get("friction", v["friction"])
     if not isinstance(friction, str | CoulombFriction | MokhaFriction):
-        raise TypeError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
+        raise TypeError(f"friction must be 'mokha', 'coulomb' or a friction law, got {_show(friction)}")
     if friction == "mokha":
         friction = VARIANTS["identified"]["friction"] if variant == "coulomb" else v["friction"]
     elif friction == "coulomb":
         friction = VARIANTS["coulomb"]["friction"]
     elif isinstance(friction, str):
-        raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
+        raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {_show(friction)}")
     gravity = overrides.get("gravity", GRAVITY)
     load = overrides.get("vertical_load", W_SUPERSTRUCTURE / 2)
     load = None if isinstance(load, str) and load == "static" else check.positive("vertical_load", load)
@@ -114,10 +115,10 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
     h = check.positive("pier_height", overrides.get("pier_height", 8.0))  # also for a bridge of one span
     spans = overrides.get("spans", v["spans"])
     if isinstance(spans, str | bytes) or not hasattr(spans, "__iter__"):
-        raise TypeError(f"spans must be a sequence of span lengths [m], got {spans!r}")
+        raise TypeError(f"spans must be a sequence of span lengths [m], got {_show(spans)}")
     spans = tuple(spans)
     if len(spans) < 1:
-        raise ValueError(f"spans must hold at least one span length, got {spans!r}")
+        raise ValueError(f"spans must hold at least one span length, got {_show(spans)}")
     return BridgeSpec(
         spans=spans,
         deck=DECK,

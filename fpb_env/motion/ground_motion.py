@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..units import STANDARD_GRAVITY
 
 
@@ -50,7 +51,7 @@ class GroundMotion:
             acc = None if raw.dtype.kind in "bcMmSUV" else np.array(raw, dtype=float)
         except (TypeError, ValueError) as exc:
             raise TypeError(
-                f"acceleration must be numeric, got {type(self.acceleration)!r}"
+                f"acceleration must be numeric, got {_show(type(self.acceleration))}"
             ) from exc
         if acc is None:  # bools, complex numbers, dates, strings: not accelerations
             raise TypeError(f"acceleration must be real numbers [m/s^2], got an array of dtype {raw.dtype}")
@@ -63,13 +64,13 @@ class GroundMotion:
             i = int(np.flatnonzero(bad)[0])
             raise ValueError(
                 f"acceleration of ground motion {self.name!r} has a non-finite value "
-                f"{acc[i]!r} at sample {i}"
+                f"{_show(acc[i])} at sample {i}"
             )
         dt = check.positive("dt", self.dt)
         if not np.isfinite((acc.size - 1) * dt):
             raise ValueError(f"dt = {check.show(self.dt)} s over {acc.size} samples gives an infinite duration")
         if self.metadata is not None and not isinstance(self.metadata, Mapping):
-            raise TypeError(f"metadata must be a mapping or None, got {self.metadata!r}")
+            raise TypeError(f"metadata must be a mapping or None, got {_show(self.metadata)}")
         acc.setflags(write=False)
         object.__setattr__(self, "acceleration", acc)
         object.__setattr__(self, "dt", dt)
@@ -195,7 +196,7 @@ class GroundMotion:
         """
         lo_f, hi_f = _real("lo", lo), _real("hi", hi)
         if not (0.0 <= lo_f < hi_f <= 1.0):
-            raise ValueError(f"need 0 <= lo < hi <= 1, got lo={lo!r}, hi={hi!r}")
+            raise ValueError(f"need 0 <= lo < hi <= 1, got lo={_show(lo)}, hi={_show(hi)}")
         cum = self._cumulative_arias()
         if cum[-1] <= 0.0:
             raise ValueError(f"ground motion {self.name!r} is all zeros: no significant duration")
@@ -241,7 +242,7 @@ class GroundMotion:
         n = int(np.floor(self.duration / new_dt + 1e-9)) + 1
         if n < 2:
             raise ValueError(
-                f"dt={dt!r} s is longer than the duration {self.duration!r} s of {self.name!r}"
+                f"dt={_show(dt)} s is longer than the duration {_show(self.duration)} s of {self.name!r}"
             )
         t = np.arange(n) * new_dt
         acc = np.interp(t, self.time, self.acceleration)
@@ -251,7 +252,7 @@ class GroundMotion:
         """Zeros appended for ``seconds`` [s] (rounded up to whole steps) of free vibration."""
         s = _real("seconds", seconds)
         if not np.isfinite(s) or s < 0.0:
-            raise ValueError(f"seconds must be finite and >= 0, got {seconds!r}")
+            raise ValueError(f"seconds must be finite and >= 0, got {_show(seconds)}")
         from ..sim.limits import check_buffers
 
         check_buffers(s / self.dt + self.n_samples, 8, dt=self.dt, duration=s, what="the free-vibration tail (seconds)")
@@ -275,7 +276,7 @@ class GroundMotion:
         t = _real("t_end", t_end)
         if not np.isfinite(t) or t < self.dt * (1.0 - 1e-9):
             raise ValueError(
-                f"t_end must be finite and >= dt={self.dt!r} s (2 samples), got {t_end!r}"
+                f"t_end must be finite and >= dt={_show(self.dt)} s (2 samples), got {_show(t_end)}"
             )
         n = min(int(np.floor(t / self.dt + 1e-9)) + 1, self.n_samples)
         return self._derived(self.acceleration[:n], self.dt)

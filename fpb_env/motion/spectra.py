@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg, signal
 
+from ..model._validate import show as _show
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
 
@@ -61,12 +62,12 @@ class ResponseSpectrum:
 
 def _check_periods(periods: np.ndarray | float) -> np.ndarray:
     if np.asarray(periods).dtype.kind not in "iuf":  # strings, bools, objects: not periods
-        raise TypeError(f"periods must be real numbers [s], got {periods!r}")
+        raise TypeError(f"periods must be real numbers [s], got {_show(periods)}")
     p = np.atleast_1d(np.array(periods, dtype=float))
     if p.ndim != 1 or p.size == 0:
         raise ValueError(f"periods must be a non-empty 1-D array, got shape {p.shape}")
     if not np.all(np.isfinite(p)) or np.any(p < 0.0):
-        raise ValueError(f"periods must be finite and >= 0, got {periods!r}")
+        raise ValueError(f"periods must be finite and >= 0, got {_show(periods)}")
     return p
 
 
@@ -75,7 +76,7 @@ def _check_damping(damping: float) -> float:
 
     z = check.number("damping", damping)
     if not np.isfinite(z) or z < 0.0:
-        raise ValueError(f"damping must be finite and >= 0, got {damping!r}")
+        raise ValueError(f"damping must be finite and >= 0, got {_show(damping)}")
     return z
 
 
@@ -125,7 +126,7 @@ def oscillator_displacement(
     """
     p = _check_periods(periods)
     if np.any(p <= 0.0):
-        raise ValueError(f"periods must be > 0 for response histories, got {periods!r}")
+        raise ValueError(f"periods must be > 0 for response histories, got {_show(periods)}")
     zeta = _check_damping(damping)
     if not isinstance(gm, GroundMotion):
         raise TypeError(f"gm must be a GroundMotion, got {type(gm).__name__}")

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model._validate import show as _show
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
 from .records import load_record, records_json_entry
@@ -114,7 +115,7 @@ class GroundMotionSuite:
 
         f = check.number("fraction", fraction)
         if not (0.0 < f < 1.0):
-            raise ValueError(f"fraction must be in (0, 1), got {fraction!r}")
+            raise ValueError(f"fraction must be in (0, 1), got {_show(fraction)}")
         if len(self) < 2:
             raise ValueError(f"suite {self.name!r} has {len(self)} record; cannot split it")
         if not isinstance(rng, np.random.Generator):
@@ -206,10 +207,10 @@ def load_fema_p695(
         process.
     """
     if set_name not in FEMA_P695_SETS:
-        raise ValueError(f"set_name must be one of {sorted(FEMA_P695_SETS)}, got {set_name!r}")
+        raise ValueError(f"set_name must be one of {sorted(FEMA_P695_SETS)}, got {_show(set_name)}")
     comps = tuple(components)
     if not comps or any(c not in ("a", "b") for c in comps) or len(set(comps)) != len(comps):
-        raise ValueError(f"components must be distinct values of ('a', 'b'), got {components!r}")
+        raise ValueError(f"components must be distinct values of ('a', 'b'), got {_show(components)}")
     return _load_fema_cached(set_name, comps)
 
 

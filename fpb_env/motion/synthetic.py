@@ -38,6 +38,7 @@ import numpy as np
 from scipy import signal
 
 from ..model._validate import number, show
+from ..model._validate import show as _show
 from ..sim.limits import check_buffers  # a leaf module (stdlib only): no cycle
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
@@ -80,7 +81,7 @@ def _n_samples(duration: float, dt: float, extra: float = 0.0, check: bool = Tru
         check_buffers(steps + 1.0 + extra, SAMPLE_BYTES, dt=dt, duration=duration, what="the synthetic record")
     n = int(math.floor(steps)) + 1
     if n < 2:
-        raise ValueError(f"duration={duration!r} s must be at least dt={dt!r} s")
+        raise ValueError(f"duration={_show(duration)} s must be at least dt={_show(dt)} s")
     return n
 
 
@@ -88,14 +89,14 @@ def _pga(pga_g: Any) -> float:
     """The target PGA [m/s^2] of ``pga_g`` [g] (> 0, finite in m/s^2 too)."""
     target = _num("pga_g", pga_g) * STANDARD_GRAVITY
     if not math.isfinite(target):
-        raise ValueError(f"pga_g must be finite in m/s^2, got {pga_g!r}")
+        raise ValueError(f"pga_g must be finite in m/s^2, got {_show(pga_g)}")
     return target
 
 
 def _check_rng(rng: Any) -> np.random.Generator:
     if not isinstance(rng, np.random.Generator):
         raise TypeError(
-            f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {rng!r}"
+            f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), got {_show(rng)}"
         )
     return rng
 
@@ -244,7 +245,7 @@ def kanai_tajimi(
     dur = _num("duration", duration)
     n = _n_samples(dur, dt_, check=False)  # checked with the warm-up below, before any allocation
     if not isinstance(baseline_correction, bool | np.bool_):
-        raise TypeError(f"baseline_correction must be a bool, got {baseline_correction!r}")
+        raise TypeError(f"baseline_correction must be a bool, got {_show(baseline_correction)}")
     if name is not None and not isinstance(name, str):
         raise TypeError(f"name must be a string or None, got {name!r}")
     if not isinstance(site, str) or site not in SITE_PRESETS:
@@ -361,7 +362,7 @@ def near_fault_pulse(
     tp = _num("period", period)
     g = _num("gamma", gamma)
     if g <= 1.0:
-        raise ValueError(f"gamma must be > 1, got {gamma!r}")
+        raise ValueError(f"gamma must be > 1, got {_show(gamma)}")
     phase = _num("nu", nu, positive=False)
     dt_ = _num("dt", dt)
     dur = _num("duration", duration)

@@ -19,6 +19,8 @@ import weakref
 
 import numpy as np
 
+from ..model._validate import show as _show
+
 RESIDUAL_TOLERANCE = 1e-3  # [-] the exact method balances to ~1e-8 on sound models
 CHECK_DT = 0.01  # [s]
 CHECK_DURATION = 2.0  # [s]
@@ -41,7 +43,7 @@ def suspect_fields(spec) -> list[str]:
     def test(name, key, value):
         low, high, _ = PLAUSIBLE[key]
         if value is not None and math.isfinite(value) and not low <= value <= high:
-            out.append(f"{name} = {value!r}")
+            out.append(f"{name} = {_show(value)}")
 
     for i, x in enumerate(spec.spans):
         test(f"spans[{i}]", "span", x)

@@ -14,6 +14,8 @@ from __future__ import annotations
 import math
 import os
 
+from ..model._validate import show as _show
+
 DEFAULT_MAX_BYTES = 4 * 2**30  # [bytes]
 ENV_VAR = "FPB_ENV_MAX_BYTES"
 _SUFFIX = {"K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
@@ -29,9 +31,9 @@ def max_bytes() -> int:
     try:
         value = float(num) * mult
     except ValueError:
-        raise ValueError(f"{ENV_VAR} must be a number of bytes (e.g. 16G), got {raw!r}") from None
+        raise ValueError(f"{ENV_VAR} must be a number of bytes (e.g. 16G), got {_show(raw)}") from None
     if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{ENV_VAR} must be a positive number of bytes, got {raw!r}")
+        raise ValueError(f"{ENV_VAR} must be a positive number of bytes, got {_show(raw)}")
     return int(value)
 
 
@@ -70,7 +72,7 @@ def check_buffers(n_steps: int | float, bytes_per_step: int | float, *, dt: floa
     limit = max_bytes()
     if not need <= limit:  # also refuses a NaN size
         raise ValueError(
-            f"{what}: dt = {dt!r} s over a duration of {duration!r} s is {float(n_steps):.4g} steps, "
+            f"{what}: dt = {_show(dt)} s over a duration of {_show(duration)} s is {float(n_steps):.4g} steps, "
             f"whose buffers would need {format_bytes(need)}, over the limit of {format_bytes(limit)}; "
             f"use a longer dt or a shorter duration, or raise the limit with {ENV_VAR} (e.g. "
             f"{ENV_VAR}=16G)"

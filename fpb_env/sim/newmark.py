@@ -29,6 +29,7 @@ import numpy as np
 
 from .._compiled.newmark_kernel import REGULARISATIONS, _run
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..units import CM, KN
@@ -115,7 +116,7 @@ def simulate_newmark(
     m = as_model(model)
     if regularisation not in REGULARISATIONS:
         raise ValueError(
-            f"regularisation must be one of {sorted(REGULARISATIONS)}, got {regularisation!r}"
+            f"regularisation must be one of {sorted(REGULARISATIONS)}, got {_show(regularisation)}"
         )
     if not isinstance(ground_motion, GroundMotion):
         raise TypeError(f"ground_motion must be a GroundMotion, got {type(ground_motion).__name__}")

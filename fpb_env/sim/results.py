@@ -17,6 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from .._compiled.linalg import mul
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel
 from ..units import CM, KN
 from .energy import EnergyTerms, energy_terms
@@ -239,4 +240,4 @@ def _sub_intervals(within_steps) -> int:
         return 8 if within_steps else 1
     if isinstance(within_steps, int | np.integer) and within_steps >= 2:
         return int(within_steps)
-    raise ValueError(f"within_steps must be a bool or an integer >= 2, got {within_steps!r}")
+    raise ValueError(f"within_steps must be a bool or an integer >= 2, got {_show(within_steps)}")

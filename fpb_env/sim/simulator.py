@@ -31,6 +31,7 @@ from .._compiled.linalg import _mul
 from .._compiled.shear_balance import EXACT, PAPER
 from .._threads import single_blas
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..model.assembly import StructuralModel, assemble
 from ..model.bridge import BridgeSpec
 from ..model.modal import modal_analysis
@@ -118,7 +119,7 @@ class Stepper(StateAccess):
         if not isinstance(method, str) or method not in METHODS:
             raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
         if not isinstance(linear, str) or linear not in ("auto", "modal", "full"):
-            raise ValueError(f"linear must be 'auto', 'modal' or 'full', got {linear!r}")
+            raise ValueError(f"linear must be 'auto', 'modal' or 'full', got {_show(linear)}")
         dt = _number("dt", dt)
         max_block = _count("max_block", max_block)
         self.model = m = as_model(bridge)
@@ -232,7 +233,7 @@ class Stepper(StateAccess):
                 z = None
             if z is None or z.shape != (n2,) or not np.all(np.isfinite(z)):
                 raise ValueError(f"the initial state (z0, simulate's initial_state) must be a finite array of "
-                                 f"shape ({n2},), got {z0!r}")
+                                 f"shape ({n2},), got {_show(z0)}")
             z0 = z
             self._z[:] = z0 if self._to_modal is None else self._to_modal @ z0
         self._f = np.zeros(q)
@@ -277,7 +278,7 @@ class Stepper(StateAccess):
         except (TypeError, ValueError):
             a = None
         if a is None or a.ndim != 1:
-            raise ValueError(f"ag must be a 1-D array of floats, got {ag!r}")
+            raise ValueError(f"ag must be a 1-D array of floats, got {_show(ag)}")
         return a, capacity_schedule(capacity, a.shape[0], self.model.n_friction)
 
     def _raise_non_finite(self, m: int) -> None:
@@ -315,12 +316,12 @@ def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
     if capacity is None:
         return np.ones((n_steps, n_friction))
     if isinstance(capacity, bool | np.bool_):
-        raise ValueError(f"capacity must be a number or an array of numbers, got {capacity!r}")
+        raise ValueError(f"capacity must be a number or an array of numbers, got {_show(capacity)}")
     try:
         c = np.asarray(capacity, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(
-            f"capacity must be a number or an array of numbers, got {capacity!r}"
+            f"capacity must be a number or an array of numbers, got {_show(capacity)}"
         ) from None
     if c.ndim == 0 or c.shape == (n_friction,):
         c = np.broadcast_to(c, (n_steps, n_friction))
@@ -329,7 +330,7 @@ def capacity_schedule(capacity, n_steps: int, n_friction: int) -> np.ndarray:
             f"capacity must be a scalar, ({n_friction},) or ({n_steps}, {n_friction}), got shape {c.shape}"
         )
     if not np.all(np.isfinite(c)) or np.any(c < 0):
-        raise ValueError(f"capacity multipliers must be finite and non-negative, got {capacity!r}")
+        raise ValueError(f"capacity multipliers must be finite and non-negative, got {_show(capacity)}")
     return np.ascontiguousarray(c)
 
 
@@ -385,7 +386,7 @@ def simulate(
     n_steps = int(n_steps)
     if n_steps < 1:
         raise ValueError(
-            f"dt = {dt!r} s is longer than the duration {T!r} s"
+            f"dt = {_show(dt)} s is longer than the duration {_show(T)} s"
             + (" of the record" if duration is None else "")
             + ": no step to take"
         )

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model._validate import show as _show
+
 __all__ = [
     "DEFAULT_DAMAGE_STATES", "DEFAULT_ID_COLUMNS", "DamageState", "default_damage_states", "exceedances",
     "require_columns",
@@ -66,15 +68,16 @@ class DamageState:
         for field in ("name", "column"):
             v = getattr(self, field)
             if not isinstance(v, str) or not v.strip():
-                raise ValueError(f"DamageState {field} must be a non-empty string, got {v!r}")
+                raise ValueError(f"DamageState {field} must be a non-empty string, got {_show(v)}")
         t = self.threshold
         ok = isinstance(t, int | float | np.integer | np.floating) and not isinstance(t, bool | np.bool_)
         if not ok or not math.isfinite(float(t)) or float(t) <= 0.0:
-            raise ValueError(f"DamageState threshold must be a finite positive number, got {t!r} (state {self.name!r})")
+            raise ValueError(f"DamageState threshold must be a finite positive number, got {_show(t)} "
+                             f"(state {self.name!r})")
         object.__setattr__(self, "threshold", float(t))
         for field in ("source", "note"):
             if not isinstance(getattr(self, field), str):
-                raise ValueError(f"DamageState {field} must be a string, got {getattr(self, field)!r}")
+                raise ValueError(f"DamageState {field} must be a string, got {_show(getattr(self, field))}")
 
     def exceeded(self, values) -> np.ndarray:
         """Boolean array: ``values >= threshold`` (``values`` in the units of :attr:`column`).
@@ -155,7 +158,7 @@ def default_damage_states(displacement_capacity_m: float | None = None,
         ``(0, radius_m)``.
     """
     if not isinstance(radius_m, int | float) or isinstance(radius_m, bool) or not (0.0 < radius_m < math.inf):
-        raise ValueError(f"radius_m must be a finite positive number [m], got {radius_m!r}")
+        raise ValueError(f"radius_m must be a finite positive number [m], got {_show(radius_m)}")
     states = [_sliding_ratio_state(float(radius_m))]
     states += [
         DamageState(f"pier_drift_{level}", "pier_drift_ratio", limit, _DRIFT_SOURCE, _DRIFT_NOTE)
@@ -166,7 +169,8 @@ def default_damage_states(displacement_capacity_m: float | None = None,
         c = displacement_capacity_m
         if (not isinstance(c, int | float) or isinstance(c, bool) or not math.isfinite(c)
                 or not 0.0 < c < radius_m):  # fmt: skip
-            raise ValueError(f"displacement_capacity_m must be in (0, radius_m = {radius_m!r}) [m], got {c!r}")
+            raise ValueError(f"displacement_capacity_m must be in (0, radius_m = {_show(radius_m)}) [m], "
+                             f"got {_show(c)}")
         states.append(DamageState(
             "bearing_capacity", "max_sliding_m", float(c),
             "user-given bearing displacement capacity [m]",
@@ -187,7 +191,7 @@ def _check_states(states: Iterable[DamageState]) -> tuple[DamageState, ...]:
         raise ValueError("states must hold at least one DamageState, got none")
     for s in out:
         if not isinstance(s, DamageState):
-            raise ValueError(f"states must be DamageState objects, got {s!r}")
+            raise ValueError(f"states must be DamageState objects, got {_show(s)}")
     names = [s.name for s in out]
     if len(set(names)) != len(names):
         raise ValueError(f"damage state names must be unique, got {names}")

@@ -40,6 +40,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from ..model._validate import show as _show
 from .damage import DEFAULT_DAMAGE_STATES, DamageState, _check_states, exceedances, require_columns
 from .lognormal import (  # noqa: F401  (re-exported)
     FAILED,
@@ -102,11 +103,11 @@ def _validate(df, by, im, cluster, n_boot, level, seed):
         raise ValueError(f"column {im!r} must hold finite IM values > 0 [g]; {int(bad.sum())} are not, e.g. "
                          f"{v[bad][:3].tolist()}")  # fmt: skip
     if isinstance(n_boot, bool) or not isinstance(n_boot, numbers.Integral) or n_boot < 0:
-        raise ValueError(f"n_boot must be an integer >= 0, got {n_boot!r}")
+        raise ValueError(f"n_boot must be an integer >= 0, got {_show(n_boot)}")
     if isinstance(level, bool) or not isinstance(level, numbers.Real) or not 0.0 < float(level) < 1.0:
-        raise ValueError(f"level must be in (0, 1), got {level!r}")
+        raise ValueError(f"level must be in (0, 1), got {_show(level)}")
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        raise ValueError(f"seed must be an integer >= 0, got {_show(seed)}")
     return by
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ..model import _validate as check
+from ..model._validate import show as _show
 from ..model.bridge import BridgeSpec
 
 __all__ = ["DEFAULT_PERIOD", "ControllerSpec", "Ladder", "Records", "Study", "Variant"]
@@ -38,7 +39,7 @@ CHUNK_STEPS = 4_000_000
 
 def _name(where: str, value: Any) -> str:
     if not isinstance(value, str) or not value or any(c in value for c in "/\\\n"):
-        raise ValueError(f"{where} must be a non-empty name without '/', got {value!r}")
+        raise ValueError(f"{where} must be a non-empty name without '/', got {_show(value)}")
     return value
 
 
@@ -119,7 +120,7 @@ class Ladder:
 
     def __post_init__(self) -> None:
         if isinstance(self.values_g, str) or not isinstance(self.values_g, Sequence):
-            raise ValueError(f"ladder.values_g must be a sequence of intensities [g], got {self.values_g!r}")
+            raise ValueError(f"ladder.values_g must be a sequence of intensities [g], got {_show(self.values_g)}")
         vals = tuple(_number(f"ladder.values_g[{i}]", v) for i, v in enumerate(self.values_g))
         if not vals:
             raise ValueError("ladder.values_g is empty: give at least one intensity [g]")
@@ -131,7 +132,7 @@ class Ladder:
         _number("ladder.period_s", self.period_s)
         d = _number("ladder.damping", self.damping)
         if d >= 1.0:
-            raise ValueError(f"ladder.damping must be in (0, 1), got {self.damping!r}")
+            raise ValueError(f"ladder.damping must be in (0, 1), got {_show(self.damping)}")
 
     @classmethod
     def linspace(cls, low_g: float, high_g: float, n: int, **kwargs: Any) -> Ladder:
@@ -169,7 +170,7 @@ class Variant:
         b = self.bridge
         if not (b is None or isinstance(b, str | BridgeSpec) or isinstance(b, Mapping)):
             raise ValueError(f"variant {self.name!r}: bridge must be None, a name, a dict of paper_bridge "
-                             f"overrides or a BridgeSpec, got {b!r}")  # fmt: skip
+                             f"overrides or a BridgeSpec, got {_show(b)}")  # fmt: skip
         if isinstance(b, Mapping):
             object.__setattr__(self, "bridge", dict(b))
 
@@ -215,7 +216,7 @@ class ControllerSpec:
             raise ValueError(f"controller {self.name!r}: 'controller' must be 'module:Class', got {self.controller!r}")
         for key in ("params", "env_kwargs"):
             if not isinstance(getattr(self, key), Mapping):
-                raise ValueError(f"controller {self.name!r}: {key} must be a dict, got {getattr(self, key)!r}")
+                raise ValueError(f"controller {self.name!r}: {key} must be a dict, got {_show(getattr(self, key))}")
             object.__setattr__(self, key, dict(getattr(self, key)))
 
     def to_dict(self) -> dict[str, Any]:
@@ -271,16 +272,16 @@ class Study:
 
     def __post_init__(self) -> None:
         if not isinstance(self.records, Records):
-            raise ValueError(f"records must be a Records, got {self.records!r}")
+            raise ValueError(f"records must be a Records, got {_show(self.records)}")
         if not isinstance(self.ladder, Ladder):
-            raise ValueError(f"ladder must be a Ladder, got {self.ladder!r}")
+            raise ValueError(f"ladder must be a Ladder, got {_show(self.ladder)}")
         for key, cls in (("controllers", ControllerSpec), ("variants", Variant)):
             items = tuple(getattr(self, key))
             if not items:
                 raise ValueError(f"{key} is empty: give at least one")
             bad = [x for x in items if not isinstance(x, cls)]
             if bad:
-                raise ValueError(f"{key} must hold {cls.__name__} objects, got {bad[0]!r}")
+                raise ValueError(f"{key} must hold {cls.__name__} objects, got {_show(bad[0])}")
             names = [x.name for x in items]
             dup = sorted({n for n in names if names.count(n) > 1})
             if dup:
@@ -297,7 +298,7 @@ class Study:
         if not isinstance(self.env_id, str) or not self.env_id:
             raise ValueError(f"env_id must be a registered env id, got {self.env_id!r}")
         if not isinstance(self.env_kwargs, Mapping):
-            raise ValueError(f"env_kwargs must be a dict, got {self.env_kwargs!r}")
+            raise ValueError(f"env_kwargs must be a dict, got {_show(self.env_kwargs)}")
         object.__setattr__(self, "env_kwargs", dict(self.env_kwargs))
         _name("name", self.name)
         _count("chunk_steps", self.chunk_steps, 1000)
@@ -350,14 +351,14 @@ class Study:
 
 def _list(value: Any, where: str) -> list:
     if isinstance(value, str | bytes) or not isinstance(value, Sequence):
-        raise ValueError(f"{where} must be a list, got {value!r}")
+        raise ValueError(f"{where} must be a list, got {_show(value)}")
     return list(value)
 
 
 def _check_keys(cls: type, data: Any, where: str) -> None:
     """Refuse data that is not a JSON object of ``cls``'s fields."""
     if not isinstance(data, Mapping):
-        raise ValueError(f"{where} must be a JSON object, got {data!r}")
+        raise ValueError(f"{where} must be a JSON object, got {_show(data)}")
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = set(data) - known
     if unknown:
