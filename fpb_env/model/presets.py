@@ -112,13 +112,15 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
     damping = overrides.get("damping", v["beta"])
     if not isinstance(damping, Damping):
         damping = Damping("stiffness", beta=check.number("damping", damping, low=0.0))
-    h = check.positive("pier_height", overrides.get("pier_height", 8.0))  # also for a bridge of one span
+    h = overrides.get("pier_height", 8.0)  # checked by BridgeSpec, as pier_heights[i]
     spans = overrides.get("spans", v["spans"])
     if isinstance(spans, str | bytes) or not hasattr(spans, "__iter__"):
         raise TypeError(f"spans must be a sequence of span lengths [m], got {_show(spans)}")
     spans = tuple(spans)
     if len(spans) < 1:
         raise ValueError(f"spans must hold at least one span length, got {_show(spans)}")
+    if len(spans) == 1:  # no pier: BridgeSpec does not see the height, so it is checked here
+        check.positive("pier_height", h)
     return BridgeSpec(
         spans=spans,
         deck=DECK,
