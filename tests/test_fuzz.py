@@ -35,6 +35,7 @@ from hypothesis import strategies as st
 
 import fpb_env
 from fpb_env import GroundMotion, paper_bridge
+from fpb_env.model._validate import ArgumentTypeError
 from fpb_env.motion.synthetic import default_motion
 
 settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True, database=None,
@@ -133,7 +134,7 @@ def outcome(area: str, fn, names: tuple[str, ...] = ()):
             warnings.simplefilter("ignore")
             result = fn()
     except (ValueError, TypeError) as exc:
-        if type(exc) not in (ValueError, TypeError):
+        if type(exc) not in (ValueError, TypeError, ArgumentTypeError):  # the project's own refusal class
             COUNTS[f"other:{type(exc).__name__}"] += 1
             raise AssertionError(f"{area}: a {type(exc).__name__} subclass, not a plain refusal: {exc}") from exc
         COUNTS[f"refused:{type(exc).__name__}"] += 1

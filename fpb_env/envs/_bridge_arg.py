@@ -29,6 +29,20 @@ SPEC_KEYS = frozenset(f.name for f in dataclasses.fields(BridgeSpec)
 def build_model(control: str, bridge: Any) -> StructuralModel:
     """Assemble the bridge of ``bridge`` (spec, configuration name, overrides dict, the fields
     of a spec as written by ``EnvSpec.to_json``, or None)."""
+    try:
+        spec = _spec(control, bridge)
+    except (ValueError, TypeError) as exc:  # name the argument: "bridge: radius must be ..."
+        msg = str(exc)
+        raise type(exc)(msg if msg.startswith("bridge") else f"bridge: {msg}") from exc
+    model = assemble(spec)
+    if control in ("abutment", "both") and model.device_index is None:
+        raise ValueError(f"control={control!r} needs a bridge with an abutment device ('device')")
+    if control in ("friction", "both") and not any(e.kind == "bearing" for e in model.friction):
+        raise ValueError(f"control={control!r} needs a bridge with friction pendulum bearings")
+    return model
+
+
+def _spec(control: str, bridge: Any) -> BridgeSpec:
     default = "isolated" if control == "friction" else "device"
     if bridge is None:
         spec = paper_bridge(default, ground_load="complete")
@@ -45,12 +59,7 @@ def build_model(control: str, bridge: Any) -> StructuralModel:
         raise TypeError(
             f"bridge must be a BridgeSpec, a configuration name, a dict or None, got {_show(bridge)}"
         )
-    model = assemble(spec)
-    if control in ("abutment", "both") and model.device_index is None:
-        raise ValueError(f"control={control!r} needs a bridge with an abutment device ('device')")
-    if control in ("friction", "both") and not any(e.kind == "bearing" for e in model.friction):
-        raise ValueError(f"control={control!r} needs a bridge with friction pendulum bearings")
-    return model
+    return spec
 
 
 def spec_from_fields(data: dict[str, Any]) -> BridgeSpec:

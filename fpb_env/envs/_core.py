@@ -135,7 +135,11 @@ class EnvConfig:
         # every number first, before the bridge is assembled and the records loaded
         dt = _nonneg("dt", dt, positive=True)
         control_dt = _nonneg("control_dt", control_dt, positive=True)
-        sub = round(control_dt / dt)
+        ratio = control_dt / dt
+        if not math.isfinite(ratio):
+            raise ValueError(f"control_dt={_show(control_dt)} s is not a usable multiple of dt={_show(dt)} s "
+                             f"(control_dt / dt = {ratio!r})")  # fmt: skip
+        sub = round(ratio)
         if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
             raise ValueError(f"control_dt={show(control_dt)} s must be an integer multiple of dt={show(dt)} s")
         c_range = _range("friction_multiplier_range", friction_multiplier_range)

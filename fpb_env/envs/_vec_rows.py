@@ -53,8 +53,9 @@ def check_rows_size(core: EnvCore, N: int) -> None:
     n_ag = (math.ceil((longest + c.tail_duration) / c.control_dt) + 1) * c.substeps + 1
     row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + 2 * 8 * n_ag
     check_bytes(float(N) * row, f"FPBBridgeVectorEnv(num_envs={N})",
-                f"use fewer sub-envs (each takes about {format_bytes(row)} with episodes of up to "
-                f"{longest + c.tail_duration:.4g} s)")  # fmt: skip
+                f"use fewer sub-envs (each takes about {format_bytes(row)} with episodes of up to {longest:.4g} s "
+                f"of record (the longest record, or synthetic_duration) plus tail_duration = {c.tail_duration:.4g} s "
+                f"at dt = {c.dt!r} s), a longer dt or shorter episodes")  # fmt: skip
 
 
 class VecRows:

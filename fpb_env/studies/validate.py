@@ -43,7 +43,7 @@ def check_study(study: Study) -> None:
     _make_env(study, study.env_kwargs, "env_kwargs")
     for i, v in enumerate(study.variants):
         if v.bridge is not None:
-            _make_env(study, {**study.env_kwargs, "bridge": v.bridge}, f"variants[{i}] {v.name!r}: bridge")
+            _make_env(study, {**study.env_kwargs, "bridge": v.bridge}, f"variants[{i}] {v.name!r}")
     for i, c in enumerate(study.controllers):
         where = f"controllers[{i}] {c.name!r}"
         bridge = study.variants[0].bridge
