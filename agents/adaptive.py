@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from fpb_env.model import _validate as check
 from fpb_env.units import STANDARD_GRAVITY
 
 from .base import Controller
@@ -49,15 +50,11 @@ class IntensityRatchet(Controller):
 
     def __init__(self, env: Any = None, level_ref: float = 0.1, exponent: float = 0.5, pga_ref: float = 0.3,
                  level_max: float = 1.0, **layout: Any) -> None:  # fmt: skip
-        for name, v in (("level_ref", level_ref), ("level_max", level_max)):
-            if not 0.0 <= float(v) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {v!r}")
-        if not float(exponent) >= 0.0:
-            raise ValueError(f"exponent must be >= 0, got {exponent!r}")
-        if not float(pga_ref) > 0.0:
-            raise ValueError(f"pga_ref must be positive [g], got {pga_ref!r}")
-        self.params = {"level_ref": float(level_ref), "exponent": float(exponent), "pga_ref": float(pga_ref),
-                       "level_max": float(level_max)}  # fmt: skip
+        # a bool or a string is refused by name (True is not a level)
+        self.params = {"level_ref": check.number("level_ref", level_ref, low=0.0, high=1.0),
+                       "exponent": check.number("exponent", exponent, low=0.0),
+                       "pga_ref": check.positive("pga_ref", pga_ref),
+                       "level_max": check.number("level_max", level_max, low=0.0, high=1.0)}  # fmt: skip
         super().__init__(env, **layout)
 
     def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:

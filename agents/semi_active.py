@@ -31,6 +31,7 @@ import numpy as np
 import scipy.linalg
 
 from fpb_env import assemble, paper_bridge
+from fpb_env.model import _validate as check
 
 from .base import Controller
 
@@ -39,9 +40,11 @@ _DEVICE_OBS = ("deck_disp", "deck_vel")
 
 
 def _check_level(name: str, x: float) -> float:
-    if not 0.0 <= float(x) <= 1.0:
-        raise ValueError(f"{name} must be in [0, 1], got {x!r}")
-    return float(x)
+    return check.number(name, x, low=0.0, high=1.0)  # a bool or a string is refused by name
+
+
+def _v_eps(x: float) -> float:
+    return check.number("v_eps", x, low=0.0)
 
 
 class LyapunovBangBang(Controller):
@@ -69,7 +72,7 @@ class LyapunovBangBang(Controller):
     def __init__(self, env: Any = None, high: float = 0.1, low: float = 0.0,
                  v_eps: float = V_EPS, **layout: Any) -> None:  # fmt: skip
         self.params = {"high": _check_level("high", high), "low": _check_level("low", low),
-                       "v_eps": float(v_eps)}  # fmt: skip
+                       "v_eps": _v_eps(v_eps)}  # fmt: skip
         super().__init__(env, **layout)
 
     def _levels(self, obs):
@@ -127,10 +130,8 @@ class ClippedOptimal(Controller):
                  v_eps: float = V_EPS, **layout: Any) -> None:  # fmt: skip
         if mode not in ("continuous", "on-off"):
             raise ValueError(f"mode must be 'continuous' or 'on-off', got {mode!r}")
-        if not float(r) > 0.0:
-            raise ValueError(f"r must be positive, got {r!r}")
-        self.params = {"r": float(r), "w_disp": float(w_disp), "mode": mode,
-                       "level_max": _check_level("level_max", level_max), "v_eps": float(v_eps)}
+        self.params = {"r": check.positive("r", r), "w_disp": check.number("w_disp", w_disp), "mode": mode,
+                       "level_max": _check_level("level_max", level_max), "v_eps": _v_eps(v_eps)}
         super().__init__(env, **layout)
         if model is None:
             model = env.unwrapped.model if env is not None else assemble(
@@ -226,9 +227,7 @@ class ModulatedFriction(Controller):
 
     def __init__(self, env: Any = None, gain: float = 1.0, v_eps: float = V_EPS,
                  **layout: Any) -> None:  # fmt: skip
-        if not float(gain) >= 0.0:
-            raise ValueError(f"gain must be >= 0, got {gain!r}")
-        self.params = {"gain": float(gain), "v_eps": float(v_eps)}
+        self.params = {"gain": check.number("gain", gain, low=0.0), "v_eps": _v_eps(v_eps)}
         super().__init__(env, **layout)
 
     def _levels(self, obs):
@@ -266,9 +265,8 @@ class DisplacementTrigger(Controller):
 
     def __init__(self, env: Any = None, d_on: float = 0.05, release: float = 0.5,
                  high: float = 0.2, low: float = 0.0, **layout: Any) -> None:  # fmt: skip
-        if not float(d_on) > 0.0 or not 0.0 <= float(release) < 1.0:
-            raise ValueError(f"need d_on > 0 and 0 <= release < 1, got {d_on!r}, {release!r}")
-        self.params = {"d_on": float(d_on), "release": float(release),
+        self.params = {"d_on": check.positive("d_on", d_on),
+                       "release": check.number("release", release, low=0.0, high=1.0, high_open=True),
                        "high": _check_level("high", high), "low": _check_level("low", low)}
         super().__init__(env, **layout)
 
@@ -301,7 +299,7 @@ class FrictionBangBang(Controller):
     def __init__(self, env: Any = None, high: float = 1.0, low: float = 0.0,
                  v_eps: float = V_EPS, **layout: Any) -> None:  # fmt: skip
         self.params = {"high": _check_level("high", high), "low": _check_level("low", low),
-                       "v_eps": float(v_eps)}  # fmt: skip
+                       "v_eps": _v_eps(v_eps)}  # fmt: skip
         super().__init__(env, **layout)
         self._u = self.labels_like("bearing", "_sliding")
         self._v = self.labels_like("bearing", "_velocity")

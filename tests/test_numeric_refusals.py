@@ -270,3 +270,22 @@ def test_a_refused_numpy_value_prints_as_a_plain_number():
         fpb_env.paper_bridge("device", device_capacity=np.float64(-0.015))
     assert "got -0.015" in str(info.value) and "np.float64" not in str(info.value)
     assert _validate.show((np.float64(0.1), np.int64(2))) == "(0.1, 2)"
+
+
+# --- the classical controllers (a study's params reach them) ---------------------------------
+def _controller_cases():
+    import agents.adaptive
+    import agents.semi_active
+    from agents.base import Controller
+
+    for mod in (agents.semi_active, agents.adaptive):
+        for name, cls in vars(mod).items():
+            if isinstance(cls, type) and issubclass(cls, Controller) and cls.__module__ == mod.__name__:
+                for p in numeric_params(cls.__init__):
+                    yield pytest.param(cls, p.name, id=f"{name}.{p.name}")
+
+
+@pytest.mark.parametrize("cls, param", list(_controller_cases()))
+@pytest.mark.parametrize("bad", BAD, ids=["True", "str", "np.bool_"])
+def test_controller_numeric_parameters_refuse_bools_and_strings(cls, param, bad):
+    _refuses(lambda: cls(None, **{param: bad}), param, bad)
