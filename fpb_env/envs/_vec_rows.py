@@ -28,6 +28,9 @@ from ._config import longest_record
 from ._core import NO_CAP, EnvCore
 from ._streams import NOISE_BLOCK, NoiseStreams
 
+#: [bytes] a batched Box's low and high (float32), its two bound masks, and the temporaries
+#: of building them, per entry
+SPACE_BYTES = 32
 PROGRESS_AFTER = 5.0  # [s] a reset running this long starts reporting its progress
 PROGRESS_EVERY = 10.0  # [s] and then reports this often
 _MASK_KEYS = tuple("_" + key for key in INFO_KEYS)
@@ -44,14 +47,16 @@ def _nbytes(record: Any) -> int:
 def check_rows_size(core: EnvCore, N: int) -> None:
     """Refuse ``N`` sub-envs whose arrays would exceed the memory budget (``sim.limits``),
     before any is allocated: the state rows, and twice the ground accelerations of the longest
-    episode a reset can draw (the drawn records and the state's ``ag`` rows)."""
+    episode a reset can draw (the drawn records and the state's ``ag`` rows), and the batched
+    spaces' bounds (``SPACE_BYTES`` per entry)."""
     c = core.config
     noisy = c.obs_noise_std > 0.0
     one = vec_state(1, core.n_act, 2 * c.model.n_dof, c.model.n_friction, core.n_obs, core.n_peak,
                     NOISE_BLOCK if noisy else 0, core.n_sensor if noisy else 0)  # fmt: skip
     longest = longest_record(c.suite, c.synthetic_duration)
     n_ag = (math.ceil((longest + c.tail_duration) / c.control_dt) + 1) * c.substeps + 1
-    row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + 2 * 8 * n_ag
+    row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + 2 * 8 * n_ag \
+        + SPACE_BYTES * (core.n_obs + core.n_act)
     check_bytes(float(N) * row, f"FPBBridgeVectorEnv(num_envs={N})",
                 f"use fewer sub-envs (each takes about {format_bytes(row)} with episodes of up to {longest:.4g} s "
                 f"of record (the longest record, or synthetic_duration) plus tail_duration = {c.tail_duration:.4g} s "
@@ -69,7 +74,6 @@ class VecRows:
     def _setup_rows(self, core: EnvCore, N: int, cap: int | None) -> None:
         """The arrays of ``N`` rows; ``cap`` the time-limit cap (None: none)."""
         self._single_env = None
-        check_rows_size(core, N)
         c, m = core.config, core.config.model
         n2, q = 2 * m.n_dof, m.n_friction
         self._n_act = core.n_act

@@ -35,7 +35,7 @@ from .._threads import openmp_wait_defaults
 from ..model._validate import show as _show
 from ._core import EnvConfig, EnvCore, warn
 from ._streams import NOISE_BLOCK
-from ._vec_rows import VecRows, _positive_int
+from ._vec_rows import VecRows, _positive_int, check_rows_size
 
 openmp_wait_defaults()
 
@@ -142,6 +142,7 @@ class FPBBridgeVectorEnv(VecRows, VectorEnv):
                 )
             cap = int(max_episode_steps)
         self.core = core = EnvCore(EnvConfig.resolve(**kwargs))  # checks every argument
+        check_rows_size(core, N)  # before the batched spaces and the rows are allocated
         self.config = c = core.config
         self.env_kwargs = dict(kwargs)
         self.num_envs = N

@@ -25,6 +25,7 @@ from typing import Any
 
 from ..model import _validate as check
 from ..sim.limits import check_bytes, format_bytes
+from .controllers import check_controller
 from .spec import ControllerSpec, Study
 
 __all__ = ["ROW_BYTES", "check_study"]
@@ -41,11 +42,12 @@ def check_study(study: Study) -> None:
     _check_env_id(study.env_id)
     _check_size(study)
     _make_env(study, study.env_kwargs, "env_kwargs")
-    for i, v in enumerate(study.variants):
+    for v in study.variants:
         if v.bridge is not None:
-            _make_env(study, {**study.env_kwargs, "bridge": v.bridge}, f"variants[{i}] {v.name!r}")
-    for i, c in enumerate(study.controllers):
-        where = f"controllers[{i}] {c.name!r}"
+            _make_env(study, {**study.env_kwargs, "bridge": v.bridge}, f"variant {v.name!r}")
+    for c in study.controllers:
+        check_controller(c, study.env_id)  # the module and class import, a policy path exists
+        where = f"controller {c.name!r}"
         bridge = study.variants[0].bridge
         kw = {**study.env_kwargs, **c.env_kwargs, **({} if bridge is None else {"bridge": bridge})}
         env = _make_env(study, kw, f"{where}: env_kwargs")
