@@ -289,3 +289,14 @@ def _controller_cases():
 @pytest.mark.parametrize("bad", BAD, ids=["True", "str", "np.bool_"])
 def test_controller_numeric_parameters_refuse_bools_and_strings(cls, param, bad):
     _refuses(lambda: cls(None, **{param: bad}), param, bad)
+
+
+@pytest.mark.parametrize("bad", BAD, ids=["True", "str", "np.bool_"])
+def test_sb3_adapter_numbers_refuse_bools_and_strings(bad):
+    sb3_vec = pytest.importorskip("fpb_env.envs.sb3_vec", exc_type=ImportError)
+    cls = sb3_vec.FPBBridgeSB3VecEnv
+    names = {p.name for p in numeric_params(cls.__init__)}
+    assert {"n_envs", "max_episode_steps"} <= names
+    for name in sorted(names):
+        _refuses(lambda name=name: cls(**{"n_envs": 2, name: bad}), name, bad)
+    _refuses(lambda: cls(2, control_dt=bad), "control_dt", bad)

@@ -29,6 +29,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 from .._compiled.layout import INFO_KEYS
 from ..model._validate import show as _show
 from ._config import _bool
+from ._vec_rows import _positive_int
 from .vector_env import FPBBridgeVectorEnv
 
 _PER_ENV = ("ground_motion", "np_random", "elapsed_steps", "n_steps", "render_mode")
@@ -52,6 +53,7 @@ class FPBBridgeSB3VecEnv(VecEnv):
     def __init__(self, n_envs: int = 1, *, step_info: bool = True,
                  max_episode_steps: int | None = None, **env_kwargs: Any) -> None:  # fmt: skip
         self.step_info = _bool("step_info", step_info)
+        n_envs = _positive_int("n_envs", n_envs)  # by its own name, not the vector env's num_envs
         self.venv = FPBBridgeVectorEnv(n_envs, max_episode_steps=max_episode_steps, **env_kwargs)
         self._user_attrs: list[dict[str, Any]] = [{} for _ in range(self.venv.num_envs)]
         self._actions: np.ndarray | None = None
