@@ -31,6 +31,9 @@ from ._streams import NOISE_BLOCK, NoiseStreams
 #: [bytes] a batched Box's low and high (float32), its two bound masks, and the temporaries
 #: of building them, per entry
 SPACE_BYTES = 32
+#: copies of a sub-env's episode ground acceleration alive during a reset (measured: a reset of
+#: 10 000 sub-envs of 30 s episodes at dt = 0.005 s grew the peak RSS by 1.16 GiB; estimate 1.13 GiB)
+AG_COPIES = 2.5
 PROGRESS_AFTER = 5.0  # [s] a reset running this long starts reporting its progress
 PROGRESS_EVERY = 10.0  # [s] and then reports this often
 _MASK_KEYS = tuple("_" + key for key in INFO_KEYS)
@@ -46,16 +49,16 @@ def _nbytes(record: Any) -> int:
 
 def check_rows_size(core: EnvCore, N: int) -> None:
     """Refuse ``N`` sub-envs whose arrays would exceed the memory budget (``sim.limits``),
-    before any is allocated: the state rows, and twice the ground accelerations of the longest
-    episode a reset can draw (the drawn records and the state's ``ag`` rows), and the batched
-    spaces' bounds (``SPACE_BYTES`` per entry)."""
+    before any is allocated: the state rows, ``AG_COPIES`` times the ground accelerations of
+    the longest episode a reset can draw (the drawn records, and the state's ``ag`` rows grown
+    by 5/4), and the batched spaces' bounds (``SPACE_BYTES`` per entry)."""
     c = core.config
     noisy = c.obs_noise_std > 0.0
     one = vec_state(1, core.n_act, 2 * c.model.n_dof, c.model.n_friction, core.n_obs, core.n_peak,
                     NOISE_BLOCK if noisy else 0, core.n_sensor if noisy else 0)  # fmt: skip
     longest = longest_record(c.suite, c.synthetic_duration)
     n_ag = (math.ceil((longest + c.tail_duration) / c.control_dt) + 1) * c.substeps + 1
-    row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + 2 * 8 * n_ag \
+    row = _nbytes(one) - one.ag.nbytes + _nbytes(vec_results(1)) + AG_COPIES * 8 * n_ag \
         + SPACE_BYTES * (core.n_obs + core.n_act)
     check_bytes(float(N) * row, f"FPBBridgeVectorEnv(num_envs={N})",
                 f"use fewer sub-envs (each takes about {format_bytes(row)} with episodes of up to {longest:.4g} s "
