@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 from . import _validate as check
+from ._validate import show as _show
 from .bridge import Abutment, Bearing, BridgeSpec, Damping, MemberSection
 from .friction import CoulombFriction, FrictionLaw, MokhaFriction
 
@@ -81,13 +82,13 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
     v = VARIANTS[variant]
     friction: FrictionLaw | str = overrides.get("friction", v["friction"])
     if not isinstance(friction, str | CoulombFriction | MokhaFriction):
-        raise TypeError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
+        raise TypeError(f"friction must be 'mokha', 'coulomb' or a friction law, got {_show(friction)}")
     if friction == "mokha":
         friction = VARIANTS["identified"]["friction"] if variant == "coulomb" else v["friction"]
     elif friction == "coulomb":
         friction = VARIANTS["coulomb"]["friction"]
     elif isinstance(friction, str):
-        raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {friction!r}")
+        raise ValueError(f"friction must be 'mokha', 'coulomb' or a friction law, got {_show(friction)}")
     gravity = overrides.get("gravity", GRAVITY)
     load = overrides.get("vertical_load", W_SUPERSTRUCTURE / 2)
     load = None if isinstance(load, str) and load == "static" else check.positive("vertical_load", load)
@@ -100,26 +101,26 @@ def paper_bridge(configuration: str = "isolated", **overrides: Any) -> BridgeSpe
         raise ValueError(
             f"abutment_stiffness_ratio applies to the 'hinged' or 'device' configuration, got {configuration!r}"
         )
+    # checked whether or not the configuration uses them: a bad value is refused, not ignored
+    capacity = check.positive("device_capacity", overrides.get("device_capacity", DEVICE_CAPACITY))
+    node_mass = check.positive("abutment_node_mass", overrides.get("abutment_node_mass", 10.0e3))
     left = Abutment("roller")
     if configuration == "hinged":
         left = Abutment("hinge", stiffness_ratio=gamma)
     elif configuration == "device":
-        left = Abutment(
-            "device",
-            stiffness_ratio=gamma,
-            device_capacity=check.positive("device_capacity", overrides.get("device_capacity", DEVICE_CAPACITY)),
-            node_mass=check.positive("abutment_node_mass", overrides.get("abutment_node_mass", 10.0e3)),
-        )
+        left = Abutment("device", stiffness_ratio=gamma, device_capacity=capacity, node_mass=node_mass)
     damping = overrides.get("damping", v["beta"])
     if not isinstance(damping, Damping):
         damping = Damping("stiffness", beta=check.number("damping", damping, low=0.0))
     h = overrides.get("pier_height", 8.0)  # checked by BridgeSpec, as pier_heights[i]
     spans = overrides.get("spans", v["spans"])
     if isinstance(spans, str | bytes) or not hasattr(spans, "__iter__"):
-        raise TypeError(f"spans must be a sequence of span lengths [m], got {spans!r}")
+        raise TypeError(f"spans must be a sequence of span lengths [m], got {_show(spans)}")
     spans = tuple(spans)
     if len(spans) < 1:
-        raise ValueError(f"spans must hold at least one span length, got {spans!r}")
+        raise ValueError(f"spans must hold at least one span length, got {_show(spans)}")
+    if len(spans) == 1:  # no pier: BridgeSpec does not see the height, so it is checked here
+        check.positive("pier_height", h)
     return BridgeSpec(
         spans=spans,
         deck=DECK,
