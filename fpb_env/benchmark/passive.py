@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..model import _validate as check
 from ..model.presets import paper_bridge
 from ..motion.ground_motion import GroundMotion
 from ..sim.results import SimulationResult
@@ -36,9 +37,7 @@ class _Constant(Controller):
     """One level held constant on the channel ``drives[0]`` (subclasses name the channel)."""
 
     def __init__(self, env: Any = None, level: float = 0.0, **layout: Any) -> None:
-        if not 0.0 <= float(level) <= 1.0:
-            raise ValueError(f"level must be in [0, 1], got {level!r}")
-        self.params = {"level": float(level)}
+        self.params = {"level": check.number("level", level, low=0.0, high=1.0)}
         super().__init__(env, **layout)
 
     def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
