@@ -9,9 +9,16 @@ of the run (:func:`agents._runs.save_checkpoint`) and reports to Tune the metric
 ``best_model/``, ``monitor/`` and the latest ``checkpoints/`` entry). At the end the whole run
 folder (with ``model.zip``) is reported once more, ``finished`` true.
 
-A trial restarted by Tune (``Tuner.restore``, or after a failure) gets its latest checkpoint
-from ``tune.get_checkpoint()``: the run folder is copied back and trained on with ``--resume``
-(a new session of the same run: ``config.json`` records it), never from the start.
+A trial restarted by Tune (``Tuner.restore``, or after a failure) continues from its latest
+checkpoint (:func:`resume_point`): the run folder is copied back and trained on with ``--resume``
+(a new session of the same run: ``config.json`` records it), never from the start. The latest
+is the newest of ``tune.get_checkpoint()`` and the complete checkpoints in the trial's folder: a
+report persists its checkpoint before Tune's driver registers it (a second round trip, ``save``)
+and before the experiment state listing it is written (every ``TUNE_GLOBAL_CHECKPOINT_S``,
+copied to the storage in the background), so a driver killed in between leaves a checkpoint on
+disk that ``tune.get_checkpoint()`` does not name (or ``None``). Each checkpoint holds
+``manifest.json`` (its files and sizes), which tells a complete folder from one whose copy a
+kill cut short.
 
 Validation score: minus the mean return of an evaluation (lower is better; the v1 envs' return
 is minus the benchmark score), the test records never used.
@@ -20,9 +27,11 @@ is minus the benchmark score), the test records never used.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +42,8 @@ from agents import _runs
 
 RUN = "run"  # the run folder's name inside a Tune checkpoint
 METRIC, MODE = "best_val_score", "min"  # the sweep's metric: the trial's best validation score so far
+MANIFEST = "manifest.json"  # in each Tune checkpoint: {relative path: size in bytes} of its other files
+_CHECKPOINT = re.compile(r"checkpoint_(\d+)")  # Tune's checkpoint folders in a trial folder
 
 
 def metrics(run: Path, steps: int, finished: bool) -> dict[str, Any]:
@@ -73,17 +84,72 @@ def _snapshot(run: Path, dest: Path, steps: int | None) -> None:
     shutil.copytree(run, dest, ignore=ignore)
 
 
+def _files(folder: Path) -> dict[str, int]:
+    return {p.relative_to(folder).as_posix(): p.stat().st_size for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def is_complete(checkpoint: Path) -> bool:
+    """Whether a Tune checkpoint folder holds every file its ``manifest.json`` lists, at the
+    listed size (a copy cut short by a kill does not; nor a folder without a manifest)."""
+    try:
+        listed = json.loads((Path(checkpoint) / MANIFEST).read_text())
+    except (OSError, ValueError):  # absent, or its own copy cut short
+        return False
+    have = _files(Path(checkpoint))
+    return isinstance(listed, dict) and bool(listed) and all(have.get(k) == v for k, v in listed.items())
+
+
+def _steps(checkpoint: Path) -> int:
+    return int(json.loads((Path(checkpoint) / "metrics.json").read_text())["timesteps"])
+
+
+def on_disk(trial_dir: Path) -> tuple[Path | None, int]:
+    """The newest complete checkpoint in a trial folder (the most env steps, then the highest
+    index; None if none) and the highest index of any ``checkpoint_<k>`` folder there (-1 if none)."""
+    found = [(int(m[1]), p) for p in Path(trial_dir).glob("checkpoint_*") if (m := _CHECKPOINT.fullmatch(p.name))]
+    top = max((k for k, _ in found), default=-1)
+    done = [(_steps(p), k, p) for k, p in found if is_complete(p)]
+    return (max(done)[2] if done else None), top
+
+
 def report(run: Path, steps: int, finished: bool, checkpoint_steps: int | None = None) -> dict[str, Any]:
-    """``tune.report`` the run's :func:`metrics` with a copy of the run folder as the Tune
-    checkpoint (persisted by Tune before this returns); returns the metrics."""
+    """``tune.report`` the run's :func:`metrics` with a copy of the run folder (and its
+    ``manifest.json``) as the Tune checkpoint (persisted by Tune before this returns); returns
+    the metrics."""
     from ray import tune
 
     values = metrics(run, steps, finished)
     with tempfile.TemporaryDirectory(prefix="fpb-ck-") as tmp:
         _snapshot(run, Path(tmp) / RUN, checkpoint_steps)
         (Path(tmp) / "metrics.json").write_text(json.dumps(values, indent=2) + "\n")
+        (Path(tmp) / MANIFEST).write_text(json.dumps(_files(Path(tmp)), indent=1) + "\n")
         tune.report(values, checkpoint=tune.Checkpoint.from_directory(tmp))
     return values
+
+
+@contextmanager
+def resume_point() -> Iterator[Path | None]:
+    """The checkpoint folder a (re)started trial continues from, or None for a new trial.
+
+    The newest (most env steps) of ``tune.get_checkpoint()`` and, when the storage is a local
+    or shared folder, the complete checkpoints of :func:`on_disk`. Tune's checkpoint index is
+    moved past every ``checkpoint_<k>`` folder there, so that a new report never writes into a
+    folder that a killed session left behind."""
+    import pyarrow.fs
+    from ray import tune
+
+    ck = tune.get_checkpoint()
+    disk, storage = None, tune.get_context().get_storage()
+    if isinstance(storage.storage_filesystem, pyarrow.fs.LocalFileSystem):
+        disk, top = on_disk(Path(storage.trial_fs_path))
+        storage.current_checkpoint_index = max(storage.current_checkpoint_index, top)
+    if ck is None:
+        yield disk
+        return
+    with ck.as_directory() as d:
+        tuned = Path(d)
+        newer = disk is not None and (not (tuned / "metrics.json").is_file() or _steps(disk) > _steps(tuned))
+        yield disk if newer else tuned
 
 
 class ReportToTune(BaseCallback):
@@ -114,19 +180,21 @@ def trial_argv(base_argv: Sequence[str], seed: int, hyperparams: dict[str, Any],
 def run_trial(config: dict[str, Any], base_argv: Sequence[str] = ()) -> None:
     """The function trainable: train the trial ``config`` (``seed``, ``trial.hyperparams``)
     with the sweep's ``fpb-env train`` flags ``base_argv``, reporting to Tune."""
-    from ray import tune
-
     from agents import train as train_cmd
 
     work = Path(tempfile.mkdtemp(prefix="fpb-trial-"))
     run = work / RUN
     try:
         argv = trial_argv(base_argv, int(config["seed"]), dict(config["trial"]["hyperparams"]), run)
-        ck = tune.get_checkpoint()
-        if ck is not None:  # continue the run where its last report left it
-            with ck.as_directory() as d:
-                shutil.copytree(Path(d) / RUN, run)
-            argv.append("--resume")
+        finished = False
+        with resume_point() as ck:
+            if ck is not None:  # continue the run where its last persisted report left it
+                shutil.copytree(ck / RUN, run)
+                argv.append("--resume")
+                finished = bool(json.loads((ck / "metrics.json").read_text()).get("finished"))
+        if ck is not None and finished:  # killed after its last report: nothing left to train
+            report(run, int((_runs.read_config(run) or {}).get("steps_done", 0)), finished=True)
+            return
         args = train_cmd.parse_args(argv)
         train_cmd.train(args, argv, after_eval=ReportToTune(run))
         cfg = _runs.read_config(run) or {}

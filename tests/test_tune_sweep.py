@@ -1,9 +1,10 @@
 """``fpb-env train --tune`` (``agents.sweep``, ``agents.sweep_trial``, ``agents.sweep_tuner``) on a
 local Ray: refusals by name before Ray starts; a sweep of 2 trials (tiny PPO budgets) whose
-driver is killed (SIGKILL) once its first trial has finished and the second has reported a
-checkpoint, then ``Tuner.restore`` finishing the second trial from that checkpoint without
-rerunning the first; the same command on the finished sweep (nothing rerun) exporting the best
-trial, which ``load_policy`` reads."""
+driver is killed (SIGKILL) once its first trial has finished and the experiment state on disk
+lists a checkpoint of the second, then ``Tuner.restore`` finishing the second trial from its
+newest checkpoint (that one or later, never step 0) without rerunning the first; the same
+command on the finished sweep (nothing rerun) exporting the best trial, which ``load_policy``
+reads."""
 
 from __future__ import annotations
 
@@ -158,19 +159,27 @@ def local_ray():
             ray.shutdown()
 
 
-def _trial_states(path: Path) -> list[tuple[str, str, dict]]:
-    """(trial id, status, last result) of each trial in the sweep's latest experiment state."""
+def _trial_states(path: Path) -> list[tuple[str, str, dict, Path | None]] | None:
+    """(trial id, status, last result, latest registered checkpoint folder) of each trial in the
+    sweep's latest experiment state on disk, decoded as ``Tuner.restore`` decodes it; None while
+    a file there is being written (Tune copies the state to the storage in the background)."""
+    import pickle
+
+    from ray import cloudpickle
+    from ray.tune.trainable.metadata import _TrainingRunMetadata
+
     files = sorted(path.glob("experiment_state-*.json"))
-    if not files:
-        return []
     try:
         data = json.loads(files[-1].read_text())
-    except (OSError, ValueError):  # being written
-        return []
+        for f in path.glob("basic-variant-state-*.json"):  # the searcher's state (a pickle), restored too
+            cloudpickle.loads(f.read_bytes())
+    except (OSError, ValueError, IndexError, EOFError, pickle.UnpicklingError):  # being written, or not yet
+        return None
     out = []
     for state, meta in data["trial_data"]:
-        s, m = json.loads(state), json.loads(meta)
-        out.append((s["trial_id"], s["status"], m.get("last_result") or {}))
+        s, m = json.loads(state), _TrainingRunMetadata.from_json_state(meta)
+        latest = m.checkpoint_manager.latest_checkpoint_result if m.checkpoint_manager else None
+        out.append((s["trial_id"], s["status"], m.last_result or {}, Path(latest.checkpoint.path) if latest else None))
     return out
 
 
@@ -183,9 +192,34 @@ def _trial_dir(path: Path, trial_id: str) -> Path:
     return d
 
 
+def _ready_to_kill(path: Path) -> list | None:
+    """The trial states when a kill now is one ``Tuner.restore`` must resume from the checkpoint
+    it lists: the first trial finished (its ``result.json`` whole); the second running, with a
+    registered checkpoint of an unfinished run that is complete on disk. Else None.
+
+    (``last_result["checkpoint_dir_name"]`` is not enough: a report's checkpoint is registered
+    by a later ``save`` round trip, and a state saved in between names it there only.)"""
+    states = _trial_states(path)
+    if not states or len(states) != 2:
+        return None
+    done = [t for t in states if t[1] == "TERMINATED"]
+    running = [t for t in states if t[1] == "RUNNING" and t[3] is not None]
+    if not (done and running) or not sweep_trial.is_complete(running[0][3]):
+        return None
+    if json.loads((running[0][3] / "metrics.json").read_text())["finished"]:
+        return None  # too late: the second trial has finished training
+    try:
+        first = _results(_trial_dir(path, done[0][0]))
+    except (OSError, ValueError):  # being copied
+        return None
+    return states if len(first) == N // EVAL + 1 and first[-1]["finished"] else None
+
+
 @pytest.fixture(scope="module")
 def restored(local_ray, tmp_path_factory):
-    """The sweep killed after its first trial finished and the second reported, then restored."""
+    """The sweep killed after its first trial finished and the second registered a checkpoint,
+    then restored. The driver is stopped (SIGSTOP) while the files are checked, so that what is
+    checked is what the restore reads, then killed (SIGKILL)."""
     base = tmp_path_factory.mktemp("tune")
     path = base / "st" / "s"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "TUNE_GLOBAL_CHECKPOINT_S": "0"}  # state saved every step
@@ -195,37 +229,39 @@ def restored(local_ray, tmp_path_factory):
                                 start_new_session=True)  # fmt: skip
         deadline, killed_at = time.time() + 150, None
         while time.time() < deadline and proc.poll() is None:
-            states = _trial_states(path)
-            done = [t for t in states if t[1] == "TERMINATED"]
-            running = [t for t in states if t[1] == "RUNNING" and t[2].get("checkpoint_dir_name")]
-            if len(states) == 2 and done and running:
-                os.killpg(proc.pid, signal.SIGKILL)  # the driver: the sweep stops here
-                killed_at = states
-                break
+            if _ready_to_kill(path):
+                os.killpg(proc.pid, signal.SIGSTOP)  # the driver, and its background copy to the storage
+                killed_at = _ready_to_kill(path)
+                if killed_at:
+                    os.killpg(proc.pid, signal.SIGKILL)  # the sweep stops here
+                    break
+                os.killpg(proc.pid, signal.SIGCONT)  # a file was being written: later
             time.sleep(0.05)
         proc.wait(timeout=30)
     log = (base / "driver.log").read_text()
     assert killed_at is not None, f"not interrupted as planned: {_trial_states(path)}\n{log}"
     first = next(t[0] for t in killed_at if t[1] == "TERMINATED")
-    second = next(t[0] for t in killed_at if t[1] == "RUNNING")
+    second, listed = next((t[0], t[3]) for t in killed_at if t[1] == "RUNNING")
     before = {first: (_trial_dir(path, first) / "result.json").read_text(),
               second: (_trial_dir(path, second) / "result.json").read_text()}  # fmt: skip
     ck_first = sorted(p.name for p in _trial_dir(path, first).glob("checkpoint_*"))
     deadline = time.time() + 60  # the killed driver's trial actor is gone (its CPU free again)
     while ray.available_resources().get("CPU", 0) < 2 and time.time() < deadline:
         time.sleep(0.2)
+    # the actor may have persisted one more checkpoint after the state was saved: the newest wins
+    newest, _ = sweep_trial.on_disk(_trial_dir(path, second))
 
     sweep = Sweep.read(path)
     assert tune.Tuner.can_restore(str(path))
     tuner = tune.Tuner.restore(str(path), trainable=sweep_trial.trainable(sweep.train_argv, sweep.cpus_per_trial),
                                resume_unfinished=True, resume_errored=True)  # fmt: skip
     results = tuner.fit()
+    steps = {p: json.loads((p / "metrics.json").read_text())["timesteps"] for p in (listed, newest)}
     return {"path": path, "sweep": sweep, "results": results, "first": first, "second": second,
-            "before": before, "ck_first": ck_first, "base": base}  # fmt: skip
+            "before": before, "ck_first": ck_first, "base": base, "listed_steps": steps[listed],
+            "newest_steps": steps[newest]}  # fmt: skip
 
 
-# expensive: a race (1 of 5 CI runs restarted trial 2 from step 0 instead of its checkpoint)
-@pytest.mark.expensive
 def test_restore_finishes_the_second_trial_without_rerunning_the_first(restored):
     path, first, second = restored["path"], restored["first"], restored["second"]
     results = restored["results"]
@@ -244,8 +280,8 @@ def test_restore_finishes_the_second_trial_without_rerunning_the_first(restored)
     old = [r for r in r2 if r["session"] == 1]
     new = [r for r in r2 if r["session"] == 2]
     assert old and new and len(old) + len(new) == len(r2) and not old[-1]["finished"] and new[-1]["finished"]
-    resumed_at = new[0]["start_step"]  # a checkpoint it had reported, not step 0
-    assert resumed_at >= EVAL and resumed_at in [r["timesteps"] for r in old]
+    resumed_at = new[0]["start_step"]  # its newest checkpoint on disk: at least the one listed, never step 0
+    assert resumed_at == restored["newest_steps"] >= restored["listed_steps"] >= EVAL
     assert all(r["start_step"] == resumed_at for r in new)
     assert [r["timesteps"] for r in new if not r["finished"]] == list(range(resumed_at + EVAL, N + 1, EVAL))
     # the run folder in its final checkpoint: two fpb-env train sessions, the second resumed
@@ -259,8 +295,6 @@ def test_restore_finishes_the_second_trial_without_rerunning_the_first(restored)
     assert cfg["validation"]["records"] == list(rl.farfield_split()[1].names)  # never the test records
 
 
-# expensive: a race (1 of 5 CI runs restarted trial 2 from step 0 instead of its checkpoint)
-@pytest.mark.expensive
 def test_rerun_of_the_command_resumes_nothing_and_exports_the_best_trial(restored, capsys):
     path, base = restored["path"], restored["base"]
     before = {d.name: (d / "result.json").read_text() for d in path.glob("sample*")}
