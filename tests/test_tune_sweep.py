@@ -143,6 +143,31 @@ def test_fpb_env_and_agents_never_import_ray():
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT, env=env, timeout=120)
 
 
+def test_the_newest_complete_checkpoint_on_disk_is_found_and_a_cut_copy_is_not(tmp_path):
+    """What a restarted trial resumes from (``sweep_trial.on_disk``), without Ray: a checkpoint
+    folder counts when every file of its manifest is there at its size."""
+
+    def checkpoint(k: int, steps: int) -> Path:
+        d = tmp_path / f"checkpoint_{k:06d}"
+        (d / sweep_trial.RUN / "checkpoints").mkdir(parents=True)
+        (d / sweep_trial.RUN / "checkpoints" / f"rl_model_{steps}_steps.zip").write_bytes(b"z" * (100 + k))
+        (d / "metrics.json").write_text(json.dumps({"timesteps": steps, "finished": False}))
+        (d / sweep_trial.MANIFEST).write_text(json.dumps(sweep_trial._files(d)))
+        return d
+
+    assert sweep_trial.on_disk(tmp_path) == (None, -1)
+    a, b, c = checkpoint(0, 128), checkpoint(1, 256), checkpoint(2, 384)
+    assert all(map(sweep_trial.is_complete, (a, b, c)))
+    assert sweep_trial.on_disk(tmp_path) == (c, 2)
+    zip_c = next((c / sweep_trial.RUN / "checkpoints").iterdir())
+    zip_c.write_bytes(zip_c.read_bytes()[:50])  # the copy cut short by a kill
+    assert not sweep_trial.is_complete(c) and sweep_trial.on_disk(tmp_path) == (b, 2)
+    (b / sweep_trial.MANIFEST).write_text('{"run/con')  # the manifest's own copy cut short
+    assert sweep_trial.on_disk(tmp_path) == (a, 2)
+    (tmp_path / "checkpoint_000007").mkdir()  # an empty folder: not a checkpoint, but its index is taken
+    assert sweep_trial.on_disk(tmp_path) == (a, 7)
+
+
 # --- on a local Ray -------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def local_ray():
