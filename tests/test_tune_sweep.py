@@ -252,17 +252,21 @@ def restored(local_ray, tmp_path_factory):
         proc = subprocess.Popen([sys.executable, "-m", "agents.train", "--tune", *_sweep_argv(base / "st"),
                                  "--address", local_ray], cwd=base, env=env, stdout=log, stderr=subprocess.STDOUT,
                                 start_new_session=True)  # fmt: skip
-        deadline, killed_at = time.time() + 150, None
-        while time.time() < deadline and proc.poll() is None:
-            if _ready_to_kill(path):
-                os.killpg(proc.pid, signal.SIGSTOP)  # the driver, and its background copy to the storage
-                killed_at = _ready_to_kill(path)
-                if killed_at:
-                    os.killpg(proc.pid, signal.SIGKILL)  # the sweep stops here
-                    break
-                os.killpg(proc.pid, signal.SIGCONT)  # a file was being written: later
-            time.sleep(0.05)
-        proc.wait(timeout=30)
+        # ~40 s on a quiet machine; the deadline only bounds a failure (2 cores at load 14: 150 s was too short)
+        deadline, killed_at = time.time() + 480, None
+        try:
+            while time.time() < deadline and proc.poll() is None:
+                if _ready_to_kill(path):
+                    os.killpg(proc.pid, signal.SIGSTOP)  # the driver, and its background copy to the storage
+                    killed_at = _ready_to_kill(path)
+                    if killed_at:
+                        break
+                    os.killpg(proc.pid, signal.SIGCONT)  # a file was being written: later
+                time.sleep(0.05)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)  # the sweep stops here (or a failed test leaves no driver)
+            proc.wait(timeout=30)
     log = (base / "driver.log").read_text()
     assert killed_at is not None, f"not interrupted as planned: {_trial_states(path)}\n{log}"
     first = next(t[0] for t in killed_at if t[1] == "TERMINATED")
@@ -275,6 +279,8 @@ def restored(local_ray, tmp_path_factory):
         time.sleep(0.2)
     # the actor may have persisted one more checkpoint after the state was saved: the newest wins
     newest, _ = sweep_trial.on_disk(_trial_dir(path, second))
+    ck_second = {p.name: (p / "metrics.json").read_bytes() for p in _trial_dir(path, second).glob("checkpoint_*")
+                 if (p / "metrics.json").is_file()}  # fmt: skip
 
     sweep = Sweep.read(path)
     assert tune.Tuner.can_restore(str(path))
@@ -284,7 +290,7 @@ def restored(local_ray, tmp_path_factory):
     steps = {p: json.loads((p / "metrics.json").read_text())["timesteps"] for p in (listed, newest)}
     return {"path": path, "sweep": sweep, "results": results, "first": first, "second": second,
             "before": before, "ck_first": ck_first, "base": base, "listed_steps": steps[listed],
-            "newest_steps": steps[newest]}  # fmt: skip
+            "newest_steps": steps[newest], "ck_second": ck_second}  # fmt: skip
 
 
 def test_restore_finishes_the_second_trial_without_rerunning_the_first(restored):
@@ -307,6 +313,10 @@ def test_restore_finishes_the_second_trial_without_rerunning_the_first(restored)
     assert old and new and len(old) + len(new) == len(r2) and not old[-1]["finished"] and new[-1]["finished"]
     resumed_at = new[0]["start_step"]  # its newest checkpoint on disk: at least the one listed, never step 0
     assert resumed_at == restored["newest_steps"] >= restored["listed_steps"] >= EVAL
+    # the new session's checkpoints went into new folders, none into one the killed session left
+    after = {p.name: p for p in d2.glob("checkpoint_*")}
+    assert all((after[n] / "metrics.json").read_bytes() == b for n, b in restored["ck_second"].items())
+    assert len(after) > len(restored["ck_second"])
     assert all(r["start_step"] == resumed_at for r in new)
     assert [r["timesteps"] for r in new if not r["finished"]] == list(range(resumed_at + EVAL, N + 1, EVAL))
     # the run folder in its final checkpoint: two fpb-env train sessions, the second resumed
