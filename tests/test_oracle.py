@@ -101,6 +101,30 @@ def test_cmaes_minimises_a_quadratic():
     np.testing.assert_allclose(es.mean, 0.3, atol=1e-3)
 
 
+def test_cmaes_draws_only_from_its_own_generator_and_checks_what_it_is_told():
+    def run(disturb: bool) -> list[np.ndarray]:
+        es, out = CMAES(np.zeros(4), 0.5, np.random.default_rng(7)), []
+        for _ in range(5):
+            if disturb:  # numpy's global state moved between generations: the run must not see it
+                np.random.seed(1000 + len(out))  # noqa: NPY002 (the legacy global state, on purpose)
+            X = es.ask()
+            es.tell(X, np.sum(X**2, axis=1))
+            out.append(X)
+        return out
+
+    a, b = run(False), run(True)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    es = CMAES(np.zeros(4), 0.5, np.random.default_rng(0))
+    assert es.lam == 8 and es.evaluations == 0
+    X = es.ask()
+    with pytest.raises(ValueError, match="8 finite values"):
+        es.tell(X, np.full(8, np.nan))
+    with pytest.raises(ValueError, match="candidates as asked"):
+        es.tell(X[:3], np.zeros(3))
+    with pytest.raises(ValueError, match="sigma0 > 0"):
+        CMAES(np.zeros(2), 0.0, np.random.default_rng(0))
+
+
 def test_adaptive_law_runs_in_batch_as_in_the_single_env(recs, refs):
     params = {"level_ref": 0.1, "exponent": 1.0, "pga_ref": 0.3}
     batch = run_batch(IntensityRatchet, recs, env_kwargs=TAIL, params=params, refs=refs)
