@@ -33,7 +33,7 @@ BUDGET = 1000  # evaluations per record (the issue allows up to 2000)
 SIGMA0 = 0.5  # initial step in ln(level)
 LEVEL_MIN = 1e-4
 PENALTY = 1e-2  # per unit^2 of ln(level) outside the bounds (ranking only)
-CLAIRVOYANT_VERSION = 1
+CLAIRVOYANT_VERSION = 2  # 2: pycma (a cached result of the hand-written CMA-ES is not reused)
 
 
 def cma_search(level0: float, score0: float, K: int, budget: int, sigma0: float, rng: np.random.Generator,
