@@ -1,5 +1,6 @@
-"""A controller whose first construction kills its process (a worker that dies mid-task), for
-the Ray executor's retry test; later constructions are the constant level."""
+"""A controller whose first construction in a worker kills that process (a worker that dies
+mid-task), for the Ray executor's retry test; later constructions, and those in the driver (the
+study's validation builds each controller once there), are the constant level."""
 
 from __future__ import annotations
 
@@ -10,10 +11,11 @@ from agents.passive import ConstantLevel
 
 
 class DieOnce(ConstantLevel):
-    """ConstantLevel, but the first build (no ``marker`` file yet) creates ``marker`` and exits."""
+    """ConstantLevel, but the first build outside the process ``driver`` (no ``marker`` file yet)
+    creates ``marker`` and exits."""
 
-    def __init__(self, env=None, level: float = 0.1, marker: str = "", **layout):
-        if marker and not Path(marker).exists():
+    def __init__(self, env=None, level: float = 0.1, marker: str = "", driver: int = 0, **layout):
+        if marker and os.getpid() != driver and not Path(marker).exists():
             Path(marker).write_text(str(os.getpid()))
             os._exit(1)  # the worker dies: no exception, no cleanup
         super().__init__(env, level, **layout)

@@ -246,4 +246,7 @@ def test_user_code_keeps_numba_default_locators(tmp_path, monkeypatch):
     mod = importlib.import_module("user_mod_fpb_test")
     locator = mod.g._cache._impl.locator
     assert type(locator).__name__ != "DigestLocator"
-    assert str(tmp_path) in locator.get_cache_path()  # numba's in-tree __pycache__
+    from numba import config
+
+    # numba's own choice: its in-tree __pycache__, or NUMBA_CACHE_DIR when that is set
+    assert (config.CACHE_DIR or str(tmp_path)) in locator.get_cache_path()

@@ -52,7 +52,8 @@ def test_ray_table_equals_local(local_ray):
 def test_a_dying_worker_is_retried_and_nothing_is_lost(local_ray, tmp_path):
     marker = tmp_path / "died"
     ctl = (ControllerSpec("const", "agents.passive:ConstantLevel", {"level": 0.1}),
-           ControllerSpec("die", "_study_faults:DieOnce", {"level": 0.1, "marker": str(marker)}))  # fmt: skip
+           ControllerSpec("die", "_study_faults:DieOnce", {"level": 0.1, "marker": str(marker),
+                                                      "driver": os.getpid()}))  # fmt: skip
     df = run(small(ctl), RayExecutor(max_retries=2), out=tmp_path / "st")
     assert marker.is_file()  # a worker did die
     assert len(df) == 12 and df["J1"].notna().all()
