@@ -49,8 +49,6 @@ class CMAES:
     ----------
     lam, N : int
         The population size and the dimension.
-    evaluations : int
-        Candidates told so far.
     """
 
     def __init__(self, x0, sigma0: float, rng: np.random.Generator, popsize: int | None = None) -> None:
