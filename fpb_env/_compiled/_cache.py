@@ -16,8 +16,9 @@ only for the exact set of sources that was in memory when it was compiled.
   a ``git pull`` lands writes under the old digest, where no process importing the new sources
   looks. A file whose content differs from what was hashed (edited between the digest and its
   own import) is compiled without a cache;
-* says once on stderr, at the first compilation in that folder, that the first run compiles
-  for 1-2 minutes; a warm cache compiles nothing and prints nothing.
+* says once on stderr, at the first compilation in that folder, that kernels are compiling,
+  then, through ``_progress.CompileProgress``, which kernel compiles and the seconds so far, at
+  least every 5 s; a warm cache compiles nothing and prints nothing.
 
 The roots are tried in numba's own order: ``numba.config.CACHE_DIR/fpb_env`` (when
 ``NUMBA_CACHE_DIR`` is set), ``__pycache__/numba`` beside the sources, numba's user-wide cache
@@ -44,8 +45,8 @@ from pathlib import Path
 DIGEST_CHARS = 16  # of the hex digest, in folder names: 64 bits are plenty against collisions
 KEEP = 3  # digest folders kept per root (the current one included)
 COMPILE_NOTICE = (
-    "{label}: compiling the numba kernels into {folder} (first run after an install or an edit; "
-    "about 1-2 minutes) ..."
+    "{label}: compiling the numba kernels into {folder} (first run after an install or an edit: "
+    "each kernel once, when a command first needs it; the lines below name them) ..."
 )
 
 
@@ -135,6 +136,7 @@ class CompiledCache:
         self._chosen = False
         self._announced = False
         self._warned_changed = False
+        self.progress = None  # the _progress.CompileProgress of install()
 
     # --- where ----------------------------------------------------------------------------
     @property
@@ -158,7 +160,7 @@ class CompiledCache:
                        f"{tmp / key} instead")
             return tmp / key
         self._warn(f"no writable numba cache folder (tried {tried} and the temporary folder); compiling "
-                   "without a cache, so every process compiles (1-2 minutes)")
+                   "without a cache, so every process compiles the kernels it uses")
         return None
 
     def _warn(self, message: str) -> None:
@@ -313,8 +315,12 @@ def install(package: Path, label: str = "fpb_env", roots: list[Path] | None = No
     """
     from numba.core import caching, event
 
+    from ._progress import CompileProgress, listener
+
     cache = CompiledCache(package, label, roots)
     caching.CacheImpl._locator_classes.insert(0, _locator_class(cache))
     _no_cache_patch()
     event.register("numba:compile", _listener(cache))
+    cache.progress = CompileProgress(label, cache.owns)
+    event.register("numba:compile", listener(cache.progress))
     return cache

@@ -39,7 +39,10 @@ STATE_LIMIT = 1e100
 _solve_box_i = njit(inline="always")(solve_box.py_func)
 
 
-@njit(inline="always")
+# Compiled once and called (not inlined) by every entry point: inlined, its typing and lowering
+# were repeated in each of run_steps, _batch_chunk, ref_kernel._ref_chunk and the vector env's
+# chunks, about 6 s of a cold start each. Without reference counting, as its callers.
+@njit(cache=True, _nrt=False)
 def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
     """The stepping core (see the module doc): ``w.size`` steps of one bridge with the
     ``StepModel`` ``mdl`` from the state ``z, f_prev, status, v`` (updated in place), into the

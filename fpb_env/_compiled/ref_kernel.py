@@ -10,7 +10,7 @@ Each run r is one bridge (the ``StepModel`` ``mdl``) from rest, with ag ``w[r, 0
 
 VP and DB are the output rows ``rows`` (``(n_dof, 2 n_piers)``: the VP rows, then the DB
 rows, already in the stepper's own coordinates, so ``y = z[:n_dof] @ rows``). The runs are
-split into ``n_chunks`` contiguous chunks in parallel (``prange``); chunk ``c`` uses row
+split into ``n_chunks`` contiguous chunks run on threads; chunk ``c`` uses row
 ``c * CHUNK_STRIDE`` of the per-chunk scratch (state, capacity block, LU cache, ``History``
 block and ``SolverWork``), so nothing is allocated per run. The stepping is ``kernel._steps``,
 the one core of the simulator, the batch and the envs. A run whose state leaves the range
@@ -19,14 +19,16 @@ gets ``out[r] = NaN`` (the caller raises).
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .kernel import CHUNK_STRIDE, _steps, cache_row, hist_row, work_row
 from .layout import History, SolverCache, SolverWork, StepModel
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, _nrt=False, nogil=True)
 def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, status, v, capb,
                cache, hist, work):  # fmt: skip  # pragma: no cover
     """Runs ``lo ... hi - 1`` of ``reference_peaks`` with the scratch rows ``t``."""
@@ -86,7 +88,6 @@ def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, stat
     return 0
 
 
-@njit(cache=True, parallel=True)
 def reference_peaks(mdl, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, status, v, capb,
                     cache, hist, work):  # fmt: skip
     """The peaks ``out`` (R, 3) of R constant-capacity runs (see the module doc).
@@ -96,10 +97,18 @@ def reference_peaks(mdl, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, 
     element of the device force (-1: none); per-chunk scratch ``z`` (rows, 2n), ``f``,
     ``status`` (int8), ``v``, ``capb`` (rows, block, q), ``cache`` (``SolverCache`` rows),
     ``hist`` (``History`` rows of ``block`` steps) and ``work`` (``SolverWork`` rows), the
-    records as plain tuples.
+    records as plain tuples. The ``n_chunks`` chunks run on Python threads (``_ref_chunk``
+    releases the GIL): a reference run is a whole record, so a thread's start-up is nothing
+    beside it, and a ``prange`` wrapper cost 10-30 s of compilation on a cold cache.
     """
     R = w.shape[0]
-    for c in prange(n_chunks):
-        _ref_chunk(c * R // n_chunks, (c + 1) * R // n_chunks, c * CHUNK_STRIDE, mdl, w, n, cap, rows,
-                   n_piers, device, out, z, f, status, v, capb, cache, hist, work)  # fmt: skip
+    n_chunks = max(1, min(int(n_chunks), R))
+    args = (mdl, w, n, cap, rows, int(n_piers), int(device), out, z, f, status, v, capb, cache, hist, work)
+    bounds = [(c * R // n_chunks, (c + 1) * R // n_chunks, c * CHUNK_STRIDE) for c in range(n_chunks)]
+    if n_chunks == 1:
+        _ref_chunk(*bounds[0], *args)
+        return 0
+    with ThreadPoolExecutor(max_workers=n_chunks) as pool:
+        for fut in [pool.submit(_ref_chunk, *b, *args) for b in bounds]:
+            fut.result()  # re-raises a chunk's exception
     return 0

@@ -156,8 +156,23 @@ def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # 
             ended += _chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE, active,
                             actions, amap, mdl, prog, st, res, work, ep)  # fmt: skip
     else:  # no thread hand-off for a few bridges
-        ended = _chunk(0, nb, 0, active, actions, amap, mdl, prog, st, res, work, ep)
+        lo = nb - nb  # an int64, not the literal 0: one specialisation of _chunk for both branches
+        ended = _chunk(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep)
     return ended
+
+
+@njit(cache=True)
+def vec_step_serial(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+    """``vec_step`` on the calling thread (``parallel`` is ignored): the same ``_chunk``, the
+    same values. For the envs with fewer than ``PARALLEL_MIN_ENVS`` bridges, which never use
+    threads: it spares them the compilation of ``vec_step``'s ``prange`` (10-30 s cold)."""
+    nb = active.size
+    for b in range(nb):
+        for i in range(actions.shape[1]):
+            if not np.isfinite(actions[b, i]):
+                return -1
+    lo = nb - nb  # as in vec_step: the int64 specialisation of _chunk
+    return _chunk(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep)
 
 
 @njit(cache=True, _nrt=False)
@@ -196,5 +211,19 @@ def vec_step_measured(parallel, active, actions, amap, mdl, prog, st, res, work,
                                      active, actions, amap, mdl, prog, st, res, work, ep, mr,
                                      meas)  # fmt: skip
     else:
-        ended = _chunk_measured(0, nb, 0, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)
+        lo = nb - nb  # not the literal 0 (see vec_step)
+        ended = _chunk_measured(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)
     return ended
+
+
+@njit(cache=True)
+def vec_step_measured_serial(parallel, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+                             meas):  # fmt: skip  # pragma: no cover
+    """``vec_step_measured`` on the calling thread (see ``vec_step_serial``)."""
+    nb = active.size
+    for b in range(nb):
+        for i in range(actions.shape[1]):
+            if not np.isfinite(actions[b, i]):
+                return -1
+    lo = nb - nb
+    return _chunk_measured(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)

@@ -12,6 +12,7 @@ from fpb_env._threads import openmp_wait_defaults
 from fpb_env.commands.outputs import UsageError, check_input_dir, check_output_file, fail
 
 from .accuracy import bench_accuracy
+from .cold import DEFAULT_ROWS, ROWS, bench_cold, check_source, default_source, parse_rows
 from .common import DEFAULT_RECORDS, jsonable, machine_info, records, truncate
 from .env import bench_vector_env
 from .opensees import bench_opensees
@@ -37,15 +38,30 @@ def main(argv=None) -> dict | int:
         default="",
         help="comma-separated sections to skip: single,batch,accuracy,opensees,env,viaduct",
     )
+    p.add_argument("--cold", action="store_true",
+                   help="only the cold-start table: each row in a fresh process on an empty numba cache")
+    p.add_argument("--cold-rows", default=",".join(DEFAULT_ROWS),
+                   help=f"with --cold: comma-separated rows among {','.join(ROWS)} (default: all but tests)")
+    p.add_argument("--source", type=Path, default=None,
+                   help="with --cold: the checkout to measure (default: $FPB_ENV_COLD_SOURCE, else this one)")
+    p.add_argument("--no-warm", action="store_true", help="with --cold: skip the warm rerun of each row")
     a = p.parse_args(argv)
     try:  # before anything runs
         if a.out is not None:
             check_output_file(a.out, "--out", a.overwrite)
+        if a.cold:
+            try:
+                cold = parse_rows(a.cold_rows), check_source(a.source or default_source())
+            except ValueError as exc:
+                raise UsageError(str(exc)) from None
         if a.ref_cache is not None and not a.ref_cache.is_file():
             check_output_file(a.ref_cache, "--ref-cache")  # a cache: reused and updated if it exists
-        check_input_dir(a.records, "--records")
+        if not a.cold:
+            check_input_dir(a.records, "--records")
     except UsageError as exc:
         return fail(exc)
+    if a.cold:
+        return _cold(a, *cold)
     openmp_wait_defaults()  # before numba's first parallel launch (see fpb_env._threads)
     quick = a.quick
     repeat = a.repeat or (2 if quick else 5)
@@ -100,6 +116,21 @@ def main(argv=None) -> dict | int:
     info["loadavg_end"] = list(os.getloadavg())
     out["total_wall_s"] = time.perf_counter() - t_start
     print(f"\ntotal {out['total_wall_s']:.1f} s; load average at the end {info['loadavg_end'][0]:.2f}")
+    if a.out is not None:
+        a.out.parent.mkdir(parents=True, exist_ok=True)
+        a.out.write_text(json.dumps(jsonable(out), indent=1))
+        print(f"wrote {a.out}")
+    return out
+
+
+def _cold(a, rows: list[str], source: Path) -> dict:
+    """The ``--cold`` run: the table, then the JSON (machine info, the rows)."""
+    info = machine_info()
+    print(f"fpb_env {info['fpb_env']} | {info['cpu_count']} cores | load average {info['loadavg_start'][0]:.2f}")
+    t0 = time.perf_counter()
+    out = {"machine": info, "cold": bench_cold(rows, source, warm=not a.no_warm)}
+    info["loadavg_end"] = list(os.getloadavg())
+    out["total_wall_s"] = time.perf_counter() - t0
     if a.out is not None:
         a.out.parent.mkdir(parents=True, exist_ok=True)
         a.out.write_text(json.dumps(jsonable(out), indent=1))

@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from .._compiled.layout import INFO_KEYS, clear_cache, entry_point, plain, vec_cache, vec_results, vec_state, vec_work
-from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step
+from .._compiled.vec_kernel import NON_FINITE, THREAD_STRIDE, vec_step, vec_step_serial
 from .._threads import _ctl as _blas_controller
 from ..sim.limits import check_buffers
 from ._core import NO_CAP, EnvCore
@@ -75,10 +75,16 @@ class VecRows:
                                                self._ep))  # fmt: skip
 
     def _fast_kernel(self) -> None:
-        """``vec_step``'s entry point for these argument types (``layout.entry_point``): the
-        records' arrays keep their types when rebuilt, the actions are checked."""
-        self._vec_step = entry_point(vec_step, True, self._all, np.zeros((self.num_envs, self._n_act)),
-                                     *self._kargs)  # fmt: skip
+        """Drop the kernel's entry point: the next step takes the one of ``self.parallel``
+        (``_entry``), so a run that never steps on threads never compiles the ``prange`` kernel."""
+        self._vec_step, self._kernel_parallel = None, None
+
+    def _entry(self, parallel: bool) -> Any:
+        """``vec_step``'s (or ``vec_step_serial``'s) entry point for these argument types
+        (``layout.entry_point``): the records' arrays keep their types when rebuilt, the actions
+        are checked."""
+        return entry_point(vec_step if parallel else vec_step_serial, True, self._all,
+                           np.zeros((self.num_envs, self._n_act)), *self._kargs)  # fmt: skip
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -224,7 +230,10 @@ class VecRows:
             active = np.ascontiguousarray(active)
         if self._ep.noise_std > 0.0:
             self._streams.refill(active)
-        ended = self._vec_step(bool(self.parallel), active, a, *self._kargs)
+        par = bool(self.parallel)
+        if par is not self._kernel_parallel:
+            self._vec_step, self._kernel_parallel = self._entry(par), par
+        ended = self._vec_step(par, active, a, *self._kargs)
         if ended < 0:
             bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
             raise ValueError(f"actions must be finite; sub-env(s) {bad.tolist()} got {a[bad].tolist()}")

@@ -39,7 +39,7 @@ from .._compiled.layout import (
     measure_size,
     plain,
 )
-from .._compiled.vec_kernel import vec_step_measured
+from .._compiled.vec_kernel import vec_step_measured, vec_step_measured_serial
 from ..analysis.metrics import GAUSS_POINTS, W_REFERENCE
 from ..sim.state_space import foh_matrices
 from ._config import peaks_dict
@@ -121,25 +121,29 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
         super().__init__(num_envs, **kwargs)
 
     def _fast_kernel(self) -> None:
-        """The measured kernel's entry point, wrapped to the signature ``advance`` calls."""
-        if not self.accumulate:
-            super()._fast_kernel()
-            return
-        core = self.core
-        st = core.stepper
-        if getattr(self, "_meas_rows", None) is None:
+        """Drop the entry point (``VecRows._fast_kernel``); the J accumulators' rows, once."""
+        super()._fast_kernel()
+        if self.accumulate and getattr(self, "_meas_rows", None) is None:
+            core = self.core
+            st = core.stepper
             rows = measure_rows(core.config.model, st.system, st.to_physical, st.dt)
             self._meas_rows = plain(rows)
             m = core.config.model
             self._meas = np.zeros((self.num_envs, measure_size(rows.n_piers, 2 * m.n_dof, m.n_friction)))
-        entry = entry_point(vec_step_measured, True, self._all, np.zeros((self.num_envs, self._n_act)),
+
+    def _entry(self, parallel: bool) -> Any:
+        """The measured kernel's entry point, wrapped to the signature ``advance`` calls."""
+        if not self.accumulate:
+            return super()._entry(parallel)
+        kernel = vec_step_measured if parallel else vec_step_measured_serial
+        entry = entry_point(kernel, True, self._all, np.zeros((self.num_envs, self._n_act)),
                             *self._kargs, self._meas_rows, self._meas)  # fmt: skip
         rows, meas = self._meas_rows, self._meas
 
         def step(parallel, active, actions, *kargs):
             return entry(parallel, active, actions, *kargs, rows, meas)
 
-        self._vec_step = step
+        return step
 
     def __getstate__(self) -> dict[str, Any]:
         state = super().__getstate__()
