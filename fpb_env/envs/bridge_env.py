@@ -49,6 +49,24 @@ from ._doc import ENV_DOC
 from ._render import EXAGGERATION, _render_frame  # noqa: F401
 
 
+class _Entries(dict):
+    """The per-dtype entry points of ``_prepare``: float32 and float64 actions, each made by
+    ``make(dtype)`` at its first use (``in`` answers for both before that)."""
+
+    DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
+
+    def __init__(self, make) -> None:
+        super().__init__()
+        self._make = make
+
+    def __contains__(self, dtype) -> bool:
+        return dtype in self.DTYPES
+
+    def __missing__(self, dtype):
+        self[dtype] = entry = self._make(dtype)
+        return entry
+
+
 class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
     __doc__ = ENV_DOC
 
@@ -150,17 +168,21 @@ class FPBBridgeEnv(gym.Env):  # noqa: D101  (the page is envs/_doc.py's ENV_DOC)
 
     def _fast_kernels(self) -> None:
         """The entry points of ``_prepare`` (a float32 and a float64 action) and ``_post`` for
-        this env's argument types (``layout.entry_point``: no type dispatch per step)."""
-        st, a = self.stepper, self._action
-        self._prepare = {np.dtype(dt): entry_point(_prepare, a.astype(dt), self._a_prev, self._level,
-                                                   self._k_amap, self._cap, self._out)
-                         for dt in (np.float32, np.float64)}  # fmt: skip
+        this env's argument types (``layout.entry_point``: no type dispatch per step), each made
+        at its first use: an env that never steps (a vector env's ``single_env``) compiles none."""
+        self._prepare = _Entries(lambda dt: entry_point(_prepare, self._action.astype(dt), self._a_prev, self._level,
+                                                        self._k_amap, self._cap, self._out))  # fmt: skip
+        self._post = self._first_post
+
+    def _first_post(self, *args):
+        st = self.stepper
         self._post = entry_point(
             _post, st.Z, st.history.Z, self._Zs, st.F, st.V, st.S, st.iters, self._cap, self._ag, 0,
             self._X, self._S, self._It, self._k_prog, self._a_prev, self._y,
             np.zeros(1, np.float32), self._out, self._peak, self._no_draws, 0, 0, self._k_ep,
             self._info,
         )  # fmt: skip
+        return self._post(*args)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
