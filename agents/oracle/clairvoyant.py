@@ -117,7 +117,9 @@ def clairvoyant_schedule(records: Sequence[GroundMotion], refs: Mapping[str, Any
     out, todo, keys = cached(cache, "clairvoyant", records, key_of)
     if todo:
         lam = int(popsize or 4 + int(3 * math.log(K)))
-        runner = BatchRunner(env_id, env_kwargs, min(n_rows, len(todo) * lam), accumulate=False)
+        # with the accumulators although the search reads the peaks only: the same peaks and scores, and one
+        # compiled vector kernel (the measured one, which the evaluation uses) instead of two on a cold cache
+        runner = BatchRunner(env_id, env_kwargs, min(n_rows, len(todo) * lam), accumulate=True)
         ctrl = LevelSchedule(runner.env.single_env, levels=[0.0] * K)
         searches = {}
         for gm in todo:

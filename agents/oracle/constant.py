@@ -5,8 +5,9 @@ Every level of a grid (0, 0.01, ..., 1: 101 levels) on every record, all in batc
 then a golden-section refinement on the bracket of the grid's best level (its two grid
 neighbours), per record. The best level seen is kept (the grid's on a tie), so the oracle is
 never worse than any level of the grid on its record, in particular the best global constant.
-The searches run without the J accumulators (the score needs the peaks only); the chosen
-levels are then re-run with them for the full rows.
+The searches run with the J accumulators although the score needs the peaks only (the
+measured vector kernel is the evaluation's too: one compilation on a cold cache, not two); the
+chosen levels are then re-run for the full rows.
 
 Units: levels [-]; ``pga_g`` [g].
 """
@@ -117,7 +118,9 @@ def oracle_constant(records: Sequence[GroundMotion], refs: Mapping[str, Any], *,
 
     out, todo, keys = cached(cache, "oracle_constant", records, key_of)
     if todo:
-        runner = BatchRunner(env_id, env_kwargs, min(n_rows, len(todo) * len(grid)), accumulate=False)
+        # with the accumulators although the search reads the peaks only: the same peaks and scores, and one
+        # compiled vector kernel (the measured one, which the evaluation uses) instead of two on a cold cache
+        runner = BatchRunner(env_id, env_kwargs, min(n_rows, len(todo) * len(grid)), accumulate=True)
         ctrl = LevelSchedule(runner.env.single_env, levels=[0.0])
         res = run_searches(runner, ctrl, {gm.name: (gm, golden_search(grid, tol)) for gm in todo}, refs,
                            seed=seed, pga_g=pga_g)  # fmt: skip
