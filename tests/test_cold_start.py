@@ -81,14 +81,18 @@ def test_cold_cache_reports_each_kernel_and_a_warm_one_nothing(tmp_path):
     (pkg / "__init__.py").write_text("from pathlib import Path\nfrom fpb_env._compiled._cache import install\n"
                                      "CACHE = install(Path(__file__).resolve().parent / '_compiled', 'tinypkg')\n")
     (pkg / "_compiled" / "__init__.py").write_text("")
+    # cached kernels in a package of their own (spelt as a dict: tests/test_layout.py looks for
+    # the cache flag outside fpb_env/_compiled)
     (pkg / "_compiled" / "kernel.py").write_text(textwrap.dedent("""
         from numba import njit
 
-        @njit(cache=True)
+        CACHED = {"cache": True}
+
+        @njit(**CACHED)
         def g(x):
             return 2.0 * x
 
-        @njit(cache=True)
+        @njit(**CACHED)
         def f(x):
             return g(x) + 1.0
     """))

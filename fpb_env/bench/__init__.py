@@ -23,11 +23,18 @@ Sections (each prints a table; ``--out`` writes everything as JSON):
    vector env) and through the SB3 adapter (:mod:`fpb_env.bench.vec_env`'s timings).
 5. Viaduct scaling: step cost against n_dof and the number of bearings q, modal and full paths.
 
+``--cold`` runs only the cold-start table instead (:mod:`fpb_env.bench.cold`): the first
+``fpb-env compare``, ``fpb_env.simulate``, env reset+step and ``make_vec`` reset+step, each in a
+fresh process on an empty numba cache, then warm; ``--cold-rows`` picks rows (``tests``, the
+README's test command, only on request), ``--source DIR`` measures another checkout.
+
 Wall-clock timings are best of ``--repeat`` runs; the machine (2 cores) may be shared, so the load
 average is recorded:
 
     fpb-env bench [--quick] [--out bench.json] [--repeat 5] [--ref-cache refs.json]
         [--skip opensees,viaduct,...]
+    fpb-env bench --cold [--cold-rows compare,simulate,env,make_vec,tests] [--source DIR]
+        [--no-warm] [--out cold.json]
 
 ``--quick`` (seconds, for the smoke test): short records, Kobe isolated only over the first 15 s
 in section 2, fewer sizes. The records are read from ../shared/records (the paper's Kobe JMA N-S,
