@@ -175,18 +175,11 @@ class Stepper(StateAccess):
         self._fast_kernel()
 
     def _fast_kernel(self) -> None:
-        """``run_steps``'s entry point, made at the first ``advance``: a stepper that never
-        advances (the vector env's, the reference runs') never compiles it on a cold cache."""
-        self._run = self._first_run
-
-    def _first_run(self, *args):
-        """Make ``run_steps``'s entry point for this stepper's argument types
-        (``layout.entry_point``), then run it."""
+        """``run_steps``'s entry point for this stepper's argument types (``layout.entry_point``)."""
         q = self.model.n_friction
         self._run = entry_point(run_steps, self._kmodel, self._z, self._f, 0.0, self._status,
                                 self._v, np.zeros(1), np.zeros((1, q)), self._khist, self._cache,
                                 self._work)  # fmt: skip
-        return self._run(*args)
 
     def _alloc(self, size: int) -> None:
         n2, q = 2 * self.model.n_dof, self.model.n_friction
