@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from .._compiled import warmup
 from .._compiled.layout import (
     MEAS_ACC_PEAK,
     MEAS_BLOCKS,
@@ -136,6 +137,8 @@ class MeasuredVectorEnv(FPBBridgeVectorEnv):
         if not self.accumulate:
             return super()._entry(parallel)
         kernel = vec_step_measured if parallel else vec_step_measured_serial
+        if not parallel:
+            warmup.wait("measured")  # a warm-up child compiling it (fpb-env compare): load it from the cache
         entry = entry_point(kernel, True, self._all, np.zeros((self.num_envs, self._n_act)),
                             *self._kargs, self._meas_rows, self._meas)  # fmt: skip
         rows, meas = self._meas_rows, self._meas
