@@ -141,3 +141,58 @@ def test_cold_rows_are_the_issue_table():
     assert set(cold.DEFAULT_ROWS) == {"compare", "simulate", "env", "make_vec"}
     assert "tests" in cold.ROWS and "tests" not in cold.DEFAULT_ROWS
     assert cold.check_source(REPO) == REPO.resolve()
+
+
+def _measured_arg_types(env) -> tuple:
+    import numba
+    import numpy as np
+
+    args = (True, env._all, np.zeros((env.num_envs, env._n_act)), *env._kargs, env._meas_rows, env._meas)
+    return tuple(numba.typeof(a) for a in args)
+
+
+def test_warmup_kernel_has_the_evaluation_runners_types():
+    # the child compiles for a 1-row FPBBridge-v1 env; the batched evaluation's runners use other
+    # row counts and env arguments: numba must see the same argument types, or the child's
+    # kernel would not be the one loaded
+    import gymnasium
+
+    from agents.evaluation import BatchRunner
+    from fpb_env.envs.measured import MeasuredVectorEnv
+
+    child = MeasuredVectorEnv(1, accumulate=True, **gymnasium.spec("fpb_env/FPBBridge-v1").kwargs)
+    runner = BatchRunner(n_rows=5, env_kwargs={"tail_duration": 2.0})
+    assert _measured_arg_types(runner.env) == _measured_arg_types(child)
+
+
+def test_warmup_starts_nothing_without_need(monkeypatch):
+    from fpb_env._compiled import warmup
+
+    with pytest.raises(ValueError, match="warm-up kernel must be one of"):
+        warmup.start(["nope"])
+    monkeypatch.setattr(warmup, "cached", lambda name: True)  # a warm cache
+    assert warmup.start(["measured"]) == [] and warmup.running() == []
+    assert warmup.wait("measured") is False  # none started: the caller compiles (or loads) it
+
+
+@pytest.mark.expensive
+def test_warmup_child_compiles_what_the_parent_then_loads(tmp_path):
+    code = textwrap.dedent("""
+        import gymnasium, numpy as np
+        from fpb_env._compiled import CACHE, warmup
+        assert warmup.start(["measured"]) == ["measured"]
+        assert warmup.start(["measured"]) == []  # one child per kernel
+        print("child", warmup.wait("measured"), warmup.cached("measured"))
+        from fpb_env.envs.measured import MeasuredVectorEnv
+        env = MeasuredVectorEnv(2, accumulate=True, **gymnasium.spec("fpb_env/FPBBridge-v1").kwargs)
+        env.parallel = False
+        env.reset(seed=0)
+        env.step(np.zeros((2, env._n_act)))
+        print("compiled", " ".join(n for n, _ in CACHE.progress.compiled))
+    """)
+    env = dict(os.environ, PYTHONPATH=str(REPO), NUMBA_CACHE_DIR=str(tmp_path / "nbcache"))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=1800)
+    assert r.returncode == 0, r.stderr
+    lines = dict(ln.split(" ", 1) for ln in r.stdout.splitlines())
+    assert lines["child"] == "True True"
+    assert "vec_step_measured_serial" not in lines["compiled"]  # loaded from the child's cache
