@@ -1,13 +1,14 @@
 """``fpb-env bench --cold``: the first call of each headline command on an empty numba cache.
 
-Each row runs in a fresh Python process with ``NUMBA_CACHE_DIR`` set to a new, empty folder
-(removed afterwards), then once more in another fresh process on the cache the first one
-filled (the warm column). The source folder on ``PYTHONPATH`` is this checkout by default;
+Each row runs in a fresh Python process, in the source folder, with ``NUMBA_CACHE_DIR`` set to
+a new, empty folder (removed afterwards), then once more in another fresh process on the cache
+the first one filled (the warm column). The source folder on ``PYTHONPATH`` is this checkout by default;
 ``--source DIR`` (or ``FPB_ENV_COLD_SOURCE``) measures another one, e.g. a worktree of an
 older commit, the same way. Rows:
 
-``compare``   ``fpb-env compare`` (its default records), output and result cache in a new
-              temporary folder, so no cached reference or oracle is reused;
+``compare``   ``fpb-env compare`` (its default records, and the RL runs of the checkout's
+              ``models/``), output and result cache in a new temporary folder, so no cached
+              reference or oracle is reused;
 ``simulate``  ``fpb_env.simulate`` of the paper's isolated bridge under the default motion;
 ``env``       ``gymnasium.make("fpb_env/FPBBridge-v1")``, reset and one step;
 ``make_vec``  ``gymnasium.make_vec("fpb_env/FPBBridge-v1", 4)``, reset and one step;
@@ -83,8 +84,9 @@ def check_source(source: Path) -> Path:
 
 
 def run_once(args: list[str], source: Path, cache_dir: Path, tmp: Path, cwd: Path) -> dict:
-    """One fresh process of ``python args`` with ``NUMBA_CACHE_DIR=cache_dir`` and ``source`` first
-    on ``PYTHONPATH``; its wall and CPU seconds, exit status and the tail of its stderr."""
+    """One fresh process of ``python args`` in ``cwd`` with ``NUMBA_CACHE_DIR=cache_dir`` and
+    ``source`` first on ``PYTHONPATH``; its wall and CPU seconds, exit status and the tail of its
+    stderr."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir), PYTHONDONTWRITEBYTECODE="1")
     env["PYTHONPATH"] = os.pathsep.join([str(source), *filter(None, [os.environ.get("PYTHONPATH")])])
     cmd = [sys.executable, *(a.replace("{tmp}", str(tmp)) for a in args)]
@@ -111,7 +113,7 @@ def run_row(name: str, source: Path, warm: bool = True) -> dict:
     try:
         cache_dir = tmp / "numba"
         cache_dir.mkdir()
-        cwd = source if name == "tests" else tmp
+        cwd = source  # as a user runs them: fpb-env compare also picks up the checkout's models/ runs
         row = {"row": name, "what": what, "cold": run_once(args, source, cache_dir, tmp, cwd)}
         if warm:
             shutil.rmtree(tmp / "compare", ignore_errors=True)  # the result cache stays: as a rerun
