@@ -43,7 +43,7 @@ _solve_box_i = njit(inline="always")(solve_box.py_func)
 # (run_steps, ref_kernel._ref_chunk): inlined, its typing and lowering were repeated in each,
 # about 6 s of a cold start apiece. Without reference counting, as its callers. The batch and the
 # vector env's chunks, which call it once per bridge and call (a few steps), inline it
-# (``_steps_i``): a call passes its records by value, which measured 1-7 % slower at N = 16.
+# (``_steps_i``): a call passes its records by value, 1-7 % slower at N = 16 (a loaded machine).
 @njit(cache=True, _nrt=False)
 def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
     """The stepping core (see the module doc): ``w.size`` steps of one bridge with the
