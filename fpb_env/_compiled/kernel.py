@@ -39,12 +39,11 @@ STATE_LIMIT = 1e100
 _solve_box_i = njit(inline="always")(solve_box.py_func)
 
 
-# Compiled once and called (not inlined) by the entry points that call it once per many steps
-# (run_steps, ref_kernel._ref_chunk): inlined, its typing and lowering were repeated in each,
-# about 6 s of a cold start apiece. Without reference counting, as its callers. The batch and the
-# vector env's chunks, which call it once per bridge and call (a few steps), inline it
-# (``_steps_i``): a call passes its records by value, 1-7 % slower at N = 16 (a loaded machine).
-@njit(cache=True, _nrt=False)
+# Inlined into every entry point (run_steps, _batch_chunk, ref_kernel._ref_chunk and the vector
+# env's chunks), although each then compiles it again: compiled once and called instead, the
+# single-bridge core ran up to 1.8x slower (fpb-env bench --quick, section 1a: the full and the
+# paper paths; 12 % on the isolated modal exact one).
+@njit(inline="always")
 def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
     """The stepping core (see the module doc): ``w.size`` steps of one bridge with the
     ``StepModel`` ``mdl`` from the state ``z, f_prev, status, v`` (updated in place), into the
@@ -157,8 +156,6 @@ def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  
         bad += 0.0 if abs(f_prev[i]) < STATE_LIMIT else 1.0
     return w_prev if bad == 0.0 else np.nan
 
-_steps_i = njit(inline="always")(_steps.py_func)  # the same source, inlined where it is called
-
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
 CHUNK_STRIDE = 16
 
@@ -214,8 +211,8 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
     its = h.iters
     bad = 0
     for b in range(lo, hi):
-        wb = _steps_i(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
-                      cache_row(c, b), wk)  # fmt: skip
+        wb = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                    cache_row(c, b), wk)  # fmt: skip
         w_prev[b] = wb
         if wb != wb:  # NaN: out of range
             bad += 1

@@ -40,7 +40,7 @@ from numba import njit, prange
 
 from .accumulators import _accumulate
 from .env_kernels import _finish, _measure, _prepare, add_noise
-from .kernel import _steps_i
+from .kernel import _steps
 from .layout import (  # noqa: F401  (re-exported)
     INFO_KEYS,
     N_OUT,
@@ -89,8 +89,8 @@ def _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: 
     cache = SolverCache(st.lu[b], st.piv[b], st.cache_mask[b], st.cache_m[b])
     sw = SolverWork(work.f[t], work.vhat[t], work.wcap[t], work.zhat[t], work.mask[t], work.rhs[t],
                     work.sol[t])  # fmt: skip
-    w = _steps_i(mdl, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
-                 agb[off + 1 : off + 1 + sub], cb, h, cache, sw)  # fmt: skip
+    w = _steps(mdl, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
+               agb[off + 1 : off + 1 + sub], cb, h, cache, sw)  # fmt: skip
     st.w_prev[b] = w
     obs = st.obs[b]
     _measure(prog, h.Z, work.Zp[t], h.F, h.V, h.S, cb, agb, off, a_prev, work.y[t], obs, ob,
