@@ -39,6 +39,10 @@ STATE_LIMIT = 1e100
 _solve_box_i = njit(inline="always")(solve_box.py_func)
 
 
+# Inlined into every entry point (run_steps, _batch_chunk, ref_kernel._ref_chunk and the vector
+# env's chunks), although each then compiles it again: compiled once and called instead, the
+# single-bridge core ran up to 1.8x slower (fpb-env bench --quick, section 1a: the full and the
+# paper paths; 12 % on the isolated modal exact one).
 @njit(inline="always")
 def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
     """The stepping core (see the module doc): ``w.size`` steps of one bridge with the
