@@ -7,6 +7,8 @@ acceleration [m/s^2]; ``dt`` step [s]; Table II keys VP [kN], MP [kN-m], DP/DB [
 
 from __future__ import annotations
 
+import contextlib
+import signal
 from pathlib import Path
 
 import pytest
@@ -30,6 +32,22 @@ def sdof_fpb(mu: float, R: float = 1.0, m: float = 1.0, g: float = 9.81, mu_min:
     W = m * g
     fe = FrictionElement("b", "bearing", W, mu, mu if mu_min is None else mu_min, rate)
     return StructuralModel.from_matrices([[m]], [[W / R]], [[c]], [[1.0]], [-m], (fe,))
+
+
+@contextlib.contextmanager
+def alarm(seconds: int):
+    """Fail a draw that runs longer than ``seconds`` (a hang) instead of blocking CI."""
+
+    def handler(signum, frame):
+        raise TimeoutError(f"draw took longer than {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, handler)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def paper_record(name: str) -> GroundMotion:

@@ -23,7 +23,6 @@ import io
 import json
 import math
 import os
-import signal
 import warnings
 from collections import Counter
 
@@ -37,6 +36,8 @@ import fpb_env
 from fpb_env import GroundMotion, paper_bridge
 from fpb_env.model._validate import ArgumentTypeError
 from fpb_env.motion.synthetic import default_motion
+
+from conftest import alarm
 
 settings.register_profile("ci", max_examples=50, deadline=None, derandomize=True, database=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture,
@@ -96,22 +97,6 @@ def _budget(monkeypatch):
     monkeypatch.setenv("FPB_ENV_MAX_BYTES", "256M")
 
 
-@contextlib.contextmanager
-def alarm(seconds: int = ALARM_S):
-    """Fail a draw that runs longer than ``seconds`` (a hang) instead of blocking CI."""
-
-    def handler(signum, frame):
-        raise TimeoutError(f"draw took longer than {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, handler)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def finite(x) -> bool:
     """True if every number in ``x`` (arrays, dicts, tuples, scalars) is finite."""
     if isinstance(x, dict):
@@ -130,7 +115,7 @@ def outcome(area: str, fn, names: tuple[str, ...] = ()):
     COUNTS["draws"] += 1
     COUNTS[f"draws:{area}"] += 1
     try:
-        with alarm(), warnings.catch_warnings(), np.errstate(all="ignore"):
+        with alarm(ALARM_S), warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             result = fn()
     except (ValueError, TypeError) as exc:

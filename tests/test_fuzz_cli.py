@@ -21,12 +21,13 @@ import io
 import json
 import math
 import os
-import signal
 from collections import Counter
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+from conftest import alarm
 
 _SUPPRESS = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much]
 settings.register_profile("cli-ci", max_examples=60, deadline=None, derandomize=True, database=None,
@@ -66,24 +67,10 @@ def _stop(*args, **kwargs):
     raise _Accepted
 
 
-@contextlib.contextmanager
-def _alarm(seconds: int = ALARM_S):
-    def handler(signum, frame):
-        raise TimeoutError(f"draw took longer than {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, handler)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
-
-
 def _call(main, argv: list[str]) -> tuple[int, str]:
     """``main(argv)`` as the console script runs it: (exit status, stderr)."""
     err = io.StringIO()
-    with _alarm(), contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
+    with alarm(ALARM_S), contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         try:
             rc = main(argv)
         except SystemExit as exc:  # argparse
