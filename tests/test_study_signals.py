@@ -25,17 +25,21 @@ pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file() or os.name
                                 reason="needs POSIX signals and Linux /proc")  # fmt: skip
 
 ROOT = Path(__file__).resolve().parents[1]
-# many short tasks (chunk_steps 2000): the study is far from done at its first progress line
+# many short tasks (chunk_steps 2000), each building a controller that takes 0.25 s to build: the
+# study is far from done at its first progress line (at least 192 x 0.25 s / 2 workers = 24 s), also
+# on a warm cache (a study of the plain ConstantLevel finished before the signal arrived in one run)
+SLOW = "_study_faults:SlowConstant"
 LONG = {"name": "long", "env_id": "fpb_env/FPBBridge-v1",
         "records": {"source": "synthetic", "n": 12, "seed": 0, "duration_s": 20.0, "site": "firm"},
         "ladder": {"values_g": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]},
-        "controllers": [{"name": "isolated", "controller": "agents.passive:ConstantLevel", "params": {"level": 0.0}},
-                        {"name": "c01", "controller": "agents.passive:ConstantLevel", "params": {"level": 0.1}}],
+        "controllers": [{"name": "isolated", "controller": SLOW, "params": {"level": 0.0, "delay": 0.25}},
+                        {"name": "c01", "controller": SLOW, "params": {"level": 0.1, "delay": 0.25}}],
         "chunk_steps": 2000}  # fmt: skip
 
 
 def _start(cwd: Path, *args: str) -> subprocess.Popen:
-    env = {**os.environ, "PYTHONPATH": str(ROOT), "MPLBACKEND": "Agg", "PYTHONUNBUFFERED": "1"}
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join((str(ROOT), str(ROOT / "tests"))), "MPLBACKEND": "Agg",
+           "PYTHONUNBUFFERED": "1"}  # fmt: skip
     return subprocess.Popen([sys.executable, "-m", "fpb_env.cli", *args], cwd=cwd, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
 
@@ -90,6 +94,11 @@ def _gone_within(pids: list[int], seconds: float) -> list[int]:
     return left
 
 
+def _own_lines(stderr: str) -> list[str]:
+    """The command's stderr lines without the compile progress a cold numba cache adds."""
+    return [ln for ln in stderr.strip().splitlines() if not ln.startswith("fpb_env: ")]
+
+
 def _two_cores() -> None:
     n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     if n < 2:
@@ -113,7 +122,7 @@ def test_ctrl_c_on_study_says_how_to_resume(tmp_path, long_study):
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, stderr[-3000:]
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr[-3000:]
-    assert stderr.strip().splitlines() == [
+    assert _own_lines(stderr) == [
         f"interrupted; rerun to resume: fpb-env study {long_study} --out {out} (finished tasks are kept in "
         f"{str(out)!r})"], stderr  # fmt: skip
     assert list(out.glob("chunks/*/*.json")), "the finished task is kept"
@@ -129,7 +138,7 @@ def test_ctrl_c_on_fragility_says_how_to_resume(tmp_path):
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 130, (stdout[-2000:], stderr[-3000:])
     assert "Traceback" not in stderr, stderr[-3000:]
-    assert stderr.strip().splitlines()[-1].startswith("interrupted; rerun to resume: fpb-env fragility --stripes 40")
+    assert _own_lines(stderr)[-1].startswith("interrupted; rerun to resume: fpb-env fragility --stripes 40")
     assert not (out / "synthetic" / "fragility.csv").exists()
 
 
