@@ -36,7 +36,6 @@ from .._compiled.layout import (
     episode_params,
 )
 from ..model._validate import show
-from ..model._validate import show as _show
 from ..model.assembly import StructuralModel
 from ..motion.ground_motion import GroundMotion
 from ..sim.limits import check_buffers
@@ -137,7 +136,7 @@ class EnvConfig:
         control_dt = _nonneg("control_dt", control_dt, positive=True)
         ratio = control_dt / dt
         if not math.isfinite(ratio):
-            raise ValueError(f"control_dt={_show(control_dt)} s is not a usable multiple of dt={_show(dt)} s "
+            raise ValueError(f"control_dt={show(control_dt)} s is not a usable multiple of dt={show(dt)} s "
                              f"(control_dt / dt = {ratio!r})")  # fmt: skip
         sub = round(ratio)
         if sub < 1 or abs(sub * dt - control_dt) > 1e-9 * control_dt:
@@ -163,7 +162,7 @@ class EnvConfig:
 
         if not isinstance(synthetic_site, str) or synthetic_site not in SITE_PRESETS:
             raise ValueError(
-                f"synthetic_site must be one of {sorted(SITE_PRESETS)}, got {_show(synthetic_site)}"
+                f"synthetic_site must be one of {sorted(SITE_PRESETS)}, got {show(synthetic_site)}"
             )
         if not isinstance(reward, str) or reward not in REWARDS:
             raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
