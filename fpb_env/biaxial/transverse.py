@@ -24,9 +24,10 @@ The mesh (the model of the contract, issue 21):
   friction element of capacity ``device_capacity``. The deck's plan rotation is free at the ends
   (a shear key at the centreline holds the translation only).
 
-No deck torsion: the bearings sit under the deck's centreline and the mass is taken at bearing
-level, so a ground motion does not twist the deck (the deck's torsion is not excited by a
-symmetric section; an engineering simplification). No pier hinges (refused).
+No deck torsion: one bearing per pier under the deck's centreline and the deck's mass taken at
+bearing level, so a horizontal ground motion applies no torque about the deck's axis (an
+engineering simplification: the mass centre above the bearings would add a small roll coupling).
+No pier hinges (refused). Damping: the spec's model on this direction's own M and K.
 
 Output labels are the 1-D ones (``"DP1"``, ``"DB1"``, ``"VP1"``, ``"MP1"``, ``"deck_end_left"``,
 ``"AR_left"``, ...), read in the transverse direction: ``VP1`` is the pier base's transverse shear
