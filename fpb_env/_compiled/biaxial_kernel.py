@@ -54,6 +54,10 @@ class StepModel2D(NamedTuple):
     mu_min: np.ndarray
     rate: np.ndarray  # [s/m]
     partner: np.ndarray  # (q,) int64, -1 for a scalar element
+    # the direction block of element j: its columns of B0, B1 are nonzero only at the entries
+    # lo[j] ... lo[j] + nd[j] - 1 of each half of the state, its rows of Cv and K there too
+    lo: np.ndarray  # (q,) int64: 0 (longitudinal) or n_x (transverse)
+    nd: np.ndarray  # (q,) int64: n_x or n_y
 
 
 class Work2D(NamedTuple):
@@ -117,14 +121,107 @@ def _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap):  # pragma:
 
 
 @njit(inline="always")
+def _predict(mdl, z, fcol, wx0, wy0, wx, wy, zhat):  # pragma: no cover
+    """``z_hat = A z + B0 fcol + E0x wx0 + E1x wx + E0y wy0 + E1y wy`` (eq. 15 without the
+    step's own forces; ``fcol`` the column forces at the step start)."""
+    N = z.size
+    n = N // 2
+    A, a11, a12, a21, a22, B0 = mdl.A, mdl.a11, mdl.a12, mdl.a21, mdl.a22, mdl.B0
+    E0x, E1x, E0y, E1y = mdl.E0x, mdl.E1x, mdl.E0y, mdl.E1y
+    if mdl.linear == MODAL:
+        for i in range(n):
+            zhat[i] = a11[i] * z[i] + a12[i] * z[n + i]
+            zhat[n + i] = a21[i] * z[i] + a22[i] * z[n + i]
+    else:
+        for i in range(N):
+            s = 0.0
+            for j in range(N):
+                s += A[i, j] * z[j]
+            zhat[i] = s
+    for i in range(N):
+        zhat[i] += E0x[i] * wx0 + E1x[i] * wx + E0y[i] * wy0 + E1y[i] * wy
+    for j in range(fcol.size):  # over the element's own direction block only (the rest is zero)
+        fj = fcol[j]
+        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+            zhat[i] += B0[j, i] * fj
+            zhat[n + i] += B0[j, n + i] * fj
+
+
+@njit(inline="always")
+def _velocity_part(mdl, zhat, offset, out):  # pragma: no cover
+    """``out = Cv zhat[offset:offset + n]``: the columns' velocities (``offset = n``) or, with
+    the same rows, their displacements (``offset = 0``), over each element's direction block."""
+    Cv = mdl.Cv
+    for i in range(out.size):
+        s = 0.0
+        for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
+            s += Cv[i, j] * zhat[offset + j]
+        out[i] = s
+
+
+@njit(inline="always")
+def _update(mdl, zhat, fcol, z):  # pragma: no cover
+    """``z = z_hat + B1 fcol`` (eq. 15's end-of-step forces)."""
+    N = z.size
+    n = N // 2
+    B1 = mdl.B1
+    for i in range(N):
+        z[i] = zhat[i]
+    for j in range(fcol.size):
+        fj = fcol[j]
+        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+            z[i] += B1[j, i] * fj
+            z[n + i] += B1[j, n + i] * fj
+
+
+@njit(inline="always")
+def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v, lam, cap, work):  # pragma: no cover
+    """The shear balance of one step: ``solve_cone`` with the velocity-dependent capacities
+    ``c W mu(|v|)`` iterated to ``MU_TOL`` (each update the 1-D kernel's Newton step). ``f`` ends
+    with the forces, ``v`` the sliding velocities; returns the solver count."""
+    q = W.size
+    n_it = 0
+    _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap)
+    for i in range(q):
+        f[i] = f_prev[i]  # the sliding pairs' starting directions (then the last iterate's)
+    for _ in range(MU_ITERS):
+        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.unk, work.slot, work.J,
+                              work.r, work.x, work.piv) + 1  # fmt: skip
+        change = 0.0
+        for i in range(q):
+            j = partner[i]
+            if j >= 0 and j < i:
+                continue
+            if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
+                # the 1-D kernel's Newton step on cap = g(|v(cap)|) with the element's slope
+                s = abs(v[i]) if j < 0 else np.sqrt(v[i] * v[i] + v[j] * v[j])
+                # a pair's slope along its force: f' D f / |f|^2 (D has no x-y terms)
+                dii = D[i, i]
+                if j >= 0:
+                    ff = f[i] * f[i] + f[j] * f[j]
+                    dii = (f[i] * f[i] * D[i, i] + f[j] * f[j] * D[j, j]) / ff if ff > 0.0 else D[i, i]
+                e = np.exp(-rate[i] * s)
+                g = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * e)
+                rho = c[i] * W[i] * (mu_max[i] - mu_min[i]) * rate[i] * e * max(dii, 0.0)
+                cnew = (g + rho * cap[i]) / (1.0 + rho)
+                change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
+                cap[i] = cnew
+            elif status[i] == 0:
+                cap[i] = c[i] * W[i] * mu_min[i]
+            if j >= 0:
+                cap[j] = cap[i]
+        if change <= MU_TOL:
+            break
+    return n_it
+
+
+@njit(inline="always")
 def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  # pragma: no cover
     """``w.shape[0]`` steps of one bridge from ``z, f_prev, status, v, lam`` (updated in place);
     ``w[k] = (agx, agy)`` at the end of step k, ``w_prev`` (2,) at the start (updated);
     ``cap_mult[k]`` the multipliers. Rows of ``hist`` receive the outputs. Returns 0.0, or NaN if
     the state is out of range at the end (not finite, or beyond ``STATE_LIMIT``)."""
-    A, a11, a12, a21, a22 = mdl.A, mdl.a11, mdl.a12, mdl.a21, mdl.a22
-    B0, B1, Cv, D, K = mdl.B0, mdl.B1, mdl.Cv, mdl.D, mdl.K
-    E0x, E1x, E0y, E1y = mdl.E0x, mdl.E1x, mdl.E0y, mdl.E1y
+    D, K = mdl.D, mdl.K
     W, mu_max, mu_min, rate, partner = mdl.W, mdl.mu_max, mdl.mu_min, mdl.rate, mdl.partner
     f, vhat, cap, zhat = work.f, work.vhat, work.cap, work.zhat
     Z, F, S, V, iters = hist.Z, hist.F, hist.S, hist.V, hist.iters
@@ -137,22 +234,7 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
         wx = w[k, 0]
         wy = w[k, 1]
         c = cap_mult[k]
-        if mdl.linear == MODAL:
-            for i in range(n):
-                zhat[i] = a11[i] * z[i] + a12[i] * z[n + i]
-                zhat[n + i] = a21[i] * z[i] + a22[i] * z[n + i]
-        else:
-            for i in range(N):
-                s = 0.0
-                for j in range(N):
-                    s += A[i, j] * z[j]
-                zhat[i] = s
-        for i in range(N):
-            zhat[i] += E0x[i] * wx0 + E1x[i] * wx + E0y[i] * wy0 + E1y[i] * wy
-        for j in range(q):
-            fj = f_prev[j]
-            for i in range(N):
-                zhat[i] += B0[j, i] * fj
+        _predict(mdl, z, f_prev, wx0, wy0, wx, wy, zhat)
         n_it = 0
         stuck = K.shape[0] == q and q > 0
         for i in range(q if stuck else 0):
@@ -162,7 +244,7 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
         if stuck:  # all stuck before: try all stuck now, f = K z_hat within every box and disc
             for i in range(q):
                 s = 0.0
-                for j in range(n):
+                for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
                     s += K[i, j] * zhat[n + j]
                 f[i] = s
             for i in range(q):
@@ -179,45 +261,9 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
                     v[i] = 0.0
                 n_it = 1
         if not stuck:
-            for i in range(q):
-                s = 0.0
-                for j in range(n):
-                    s += Cv[i, j] * zhat[n + j]
-                vhat[i] = s
-            _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap)
-            for _ in range(MU_ITERS):
-                for i in range(q):
-                    f[i] = f_prev[i]  # the sliding pairs' starting directions
-                n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.unk, work.slot, work.J,
-                                      work.r, work.x, work.piv) + 1  # fmt: skip
-                change = 0.0
-                for i in range(q):
-                    j = partner[i]
-                    if j >= 0 and j < i:
-                        continue
-                    if status[i] != 0 and rate[i] > 0.0 and mu_max[i] != mu_min[i]:
-                        # the 1-D kernel's Newton step on cap = g(|v(cap)|), with the element's
-                        # (or the pair's mean) diagonal slope
-                        s = abs(v[i]) if j < 0 else np.sqrt(v[i] * v[i] + v[j] * v[j])
-                        dii = D[i, i] if j < 0 else 0.5 * (D[i, i] + D[j, j])
-                        e = np.exp(-rate[i] * s)
-                        g = c[i] * W[i] * (mu_max[i] - (mu_max[i] - mu_min[i]) * e)
-                        rho = c[i] * W[i] * (mu_max[i] - mu_min[i]) * rate[i] * e * max(dii, 0.0)
-                        cnew = (g + rho * cap[i]) / (1.0 + rho)
-                        change = max(change, abs(cnew - cap[i]) / max(cap[i], 1e-300))
-                        cap[i] = cnew
-                    elif status[i] == 0:
-                        cap[i] = c[i] * W[i] * mu_min[i]
-                    if j >= 0:
-                        cap[j] = cap[i]
-                if change <= MU_TOL:
-                    break
-        for i in range(N):
-            z[i] = zhat[i]
-        for j in range(q):
-            fj = f[j]
-            for i in range(N):
-                z[i] += B1[j, i] * fj
+            _velocity_part(mdl, zhat, n, vhat)
+            n_it = _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v, lam, cap, work)
+        _update(mdl, zhat, f, z)
         for i in range(N):
             Z[k, i] = z[i]
         for i in range(q):

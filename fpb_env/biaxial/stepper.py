@@ -85,7 +85,8 @@ class _Layout:
             linear=MODAL if modal else FULL, A=A, a11=diag[0], a12=diag[1], a21=diag[2], a22=diag[3],
             B0=B0, B1=B1, Cv=Cv, D=D, K=np.ascontiguousarray(_stick_gain(D, Cv)),
             W=np.array([e.normal_load for e in fr]), mu_max=np.array([e.mu_max for e in fr]),
-            mu_min=np.array([e.mu_min for e in fr]), rate=np.array([e.rate for e in fr]), partner=partner, **E,
+            mu_min=np.array([e.mu_min for e in fr]), rate=np.array([e.rate for e in fr]), partner=partner,
+            lo=np.array([0] * qx + [nx] * qy, dtype=np.int64), nd=np.array([nx] * qx + [ny] * qy, dtype=np.int64), **E,
         )  # fmt: skip
         self.plain = plain(self.record)
 
