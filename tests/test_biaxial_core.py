@@ -136,9 +136,8 @@ def test_bad_input_is_refused_by_name(kobe):
         simulate_2d(b, kobe, DT, incidence_deg=math.inf)
     with pytest.raises(TypeError, match="motion"):
         simulate_2d(b, np.zeros(10), DT)
-    vert = GroundMotion(kobe.acceleration, kobe.dt, "v", vertical=0.1 * kobe.acceleration)
     with pytest.raises(ValueError, match="vertical"):
-        simulate_2d(b, vert, DT)
+        simulate_2d(b, kobe, DT, vertical="yes")
     s = Stepper2D(b, DT)
     with pytest.raises(ValueError, match="ag must be"):
         s.advance(np.zeros((4, 3)))
@@ -148,3 +147,44 @@ def test_bad_input_is_refused_by_name(kobe):
         s.advance(np.zeros((4, 2)), -1.0)
     with pytest.raises(ValueError, match="ag0"):
         s.reset((0.0, math.nan))
+
+
+def _with_vertical(gm: GroundMotion, factor: float = 0.5) -> GroundMotion:
+    return GroundMotion(gm.acceleration, gm.dt, "kv", vertical=factor * np.roll(gm.acceleration, 37))
+
+
+@pytest.mark.parametrize("configuration", ["isolated", "device"])
+def test_the_vertical_path_with_zero_transverse_input_is_the_1d_vertical_path(kobe, configuration):
+    gv = _with_vertical(kobe)
+    r1 = simulate(paper_bridge(configuration), gv, DT)
+    r2 = simulate_2d(biaxial_paper_bridge(configuration), gv, DT)
+    assert r1.vertical is not None and r2.x.vertical is not None
+    assert np.abs(r2.x.displacement - r1.displacement).max() <= 1e-9 * np.abs(r1.displacement).max()
+    assert np.abs(r2.x.friction_force - r1.friction_force).max() <= 1e-9 * np.abs(r1.friction_force).max()
+    assert np.array_equal(r2.x.normal_force, r1.normal_force)
+    if configuration == "isolated":  # the vertical shaking changes the response (the test can fail)
+        r0 = simulate_2d(biaxial_paper_bridge(configuration), kobe, DT)
+        assert np.abs(r2.x.displacement - r0.x.displacement).max() > 1e-3 * np.abs(r0.x.displacement).max()
+
+
+def test_the_vertical_path_balances_energy_and_reduces_to_the_horizontal_one(kobe):
+    b = biaxial_paper_bridge("isolated")
+    r = simulate_2d(b, _with_vertical(kobe), DT, incidence_deg=30.0)
+    assert r.energy_residual < 1e-6
+    assert np.abs(r.x.vertical.pendulum_force).max() > 0 and np.abs(r.y.vertical.pendulum_force).max() > 0
+    zero = GroundMotion(kobe.acceleration, kobe.dt, "k0", vertical=0.0 * kobe.acceleration)
+    a, h = simulate_2d(b, zero, DT, incidence_deg=30.0), simulate_2d(b, kobe, DT, incidence_deg=30.0)
+    for d in ("x", "y"):
+        ref = getattr(h, d).displacement
+        assert np.abs(getattr(a, d).displacement - ref).max() <= 1e-12 * np.abs(ref).max()
+    ignored = simulate_2d(b, _with_vertical(kobe), DT, incidence_deg=30.0, vertical=False)
+    assert np.array_equal(ignored.y.displacement, h.y.displacement)
+    # the friction circle follows N(t): |F| = mu N while sliding
+    ix, iy = r.model.pairs[0]
+    F = np.hypot(r.x.friction_force[:, ix], r.y.friction_force[:, iy])
+    e, vr = r.model.x.friction[ix], r.x.vertical
+    speed = np.hypot(r.x.sliding_velocity[:, ix], r.y.sliding_velocity[:, iy])
+    mx, mn = vr.mu_max[:, ix], vr.mu_min[:, ix]
+    cap = vr.normal_force[:, ix] * (mx - (mx - mn) * np.exp(-e.rate * speed))
+    sliding = r.x.status[:, ix] != 0
+    assert np.allclose(F[sliding], cap[sliding], rtol=1e-8)

@@ -22,6 +22,7 @@ from ..sim.results import SimulationResult
 from ..sim.simulator import bytes_per_step, check_time_step
 from .results import BiaxialResult
 from .stepper import Stepper2D, as_biaxial_model
+from .vertical import run_vertical
 
 
 def _components(motion, incidence_deg: float) -> tuple[GroundMotion, GroundMotion, str]:
@@ -59,8 +60,10 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     duration : float, optional
         Simulated time [s]; the record's by default.
     vertical : bool
-        A record with a vertical component is refused unless False (ignore it): the
-        bidirectional path has constant bearing loads in this version.
+        With a record that has a vertical component (``motion.vertical``), True (default) runs
+        the vertical path (:func:`fpb_env.biaxial.vertical.run_vertical`: the bearings' normal
+        loads ``N = W (1 + a_gz / g)`` drive their friction circles and pendulum stiffness
+        ``N / R``); False ignores the component.
 
     Returns
     -------
@@ -69,9 +72,7 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     theta = check.number("incidence_deg", incidence_deg)
     vertical = check.boolean("vertical", vertical)
     gx, gy, name = _components(motion, theta)
-    if vertical and getattr(motion, "vertical", None) is not None:
-        raise ValueError(f"motion {name!r} has a vertical component, which the bidirectional path does not take "
-                         "in this version (constant bearing loads): pass vertical=False to ignore it")  # fmt: skip
+    av = getattr(motion, "vertical", None) if vertical else None
     dt = check.positive("dt", dt)
     T = gx.duration if duration is None else check.positive("duration", duration)
     model = as_biaxial_model(bridge)
@@ -89,7 +90,11 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     q = model.n_friction
     cap = stepper.layout.checked_input(ag[1:], capacity, ())[1]
     stepper.reset(ag[0])
-    stepper.advance(np.ascontiguousarray(ag[1:]), cap)
+    runs = (None, None)
+    if av is None:
+        stepper.advance(np.ascontiguousarray(ag[1:]), cap)
+    else:
+        runs = run_vertical(stepper, GroundMotion(np.asarray(av), motion.dt).sample(t), ag, cap)
     Zx, Zy = stepper.physical(n_steps)
     qx = model.x.n_friction
     parts = []
@@ -101,6 +106,6 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
         C = np.vstack([cap[:1, cols], cap[:, cols]])
         # the 1-D result's builder reads the model, dt, method, system and solver counts of a stepper
         view = SimpleNamespace(model=s.model, dt=dt, method="exact", system=s.system, iters=stepper.iters, holds=0)
-        parts.append(SimulationResult.build(view, t, ag[:, d], Z, F, S, V, C, name))
+        parts.append(SimulationResult.build(view, t, ag[:, d], Z, F, S, V, C, name, vertical=runs[d]))
     iters = np.concatenate([[0], stepper.iters[:n_steps]])
     return BiaxialResult(parts[0], parts[1], model, theta, iters)
