@@ -38,6 +38,7 @@ import numpy as np
 from ..model import _validate as check
 from ..units import STANDARD_GRAVITY
 from . import rotd as _rotd
+from ._component_codes import component_code
 from .ground_motion import VERTICAL_PGA_WARN_G, GroundMotion, _samples
 
 __all__ = ["GroundMotionPair"]
@@ -207,10 +208,12 @@ class GroundMotionPair:
 
     @classmethod
     def unidirectional(cls, gm: GroundMotion) -> GroundMotionPair:
-        """``gm`` as h1 with h2 = 0 (a 1-D record on the 2-D bridge); name, metadata, vertical kept."""
+        """``gm`` as h1 with h2 = 0 (a 1-D record on the 2-D bridge); name, metadata, vertical kept,
+        ``component(0)`` named as ``gm``."""
         if not isinstance(gm, GroundMotion):
             raise TypeError(f"gm must be a GroundMotion, got {type(gm).__name__}")
-        return cls(gm.acceleration, np.zeros(gm.n_samples), gm.dt, gm.name, gm.metadata, gm.vertical)
+        meta = {**(gm.metadata or {}), "components": (gm.name, f"{gm.name}_h2")}
+        return cls(gm.acceleration, np.zeros(gm.n_samples), gm.dt, gm.name, meta, gm.vertical)
 
     # --- basic properties -------------------------------------------------------------------
     @property
@@ -373,7 +376,11 @@ def _angle(value: Any) -> float:
 
 
 def _common_name(a: str, b: str) -> str:
-    """The common start of two component names without trailing separators, else ``"a+b"``."""
+    """The recording both component names name (``st_000``, ``st_090`` -> ``st``: their component
+    codes), else their common start without trailing separators, else ``"a+b"``."""
+    ca, cb = component_code(a), component_code(b)
+    if ca and cb and ca[:2] == cb[:2] and ca[2] != cb[2]:
+        return ca[0]
     i = 0
     while i < min(len(a), len(b)) and a[i] == b[i]:
         i += 1
