@@ -272,8 +272,12 @@ def test_load_pair_reads_two_files_and_a_down_vertical(tmp_path):
     f3 = _write(tmp_path, "st_180", np.zeros(300), dt=0.02)
     with pytest.raises(ValueError, match=r"dt of h2 \('st_180'\) is 0.02 s, of h1 \('st_000'\) 0.01 s"):
         load_pair(f1, f3)
-    with pytest.warns(UserWarning, match="azimuths 0 and 180 deg are not at right angles"):
+    with pytest.warns(UserWarning) as said:
         load_pair(f1, f3, resample=True, pad=True)
+    messages = " | ".join(str(w.message) for w in said)
+    for part in ("resampled linearly onto h1's dt 0.01 s", "differ in length (h1 300, h2 599 samples)",
+                 "azimuths 0 and 180 deg are not at right angles"):  # fmt: skip
+        assert part in messages, messages
 
 
 def test_load_pairs_pairs_a_folder_by_the_component_codes(tmp_path):
@@ -339,3 +343,16 @@ def test_fema_p695_pairs_are_both_components_of_each_recording():
         assert len(load_fema_p695_pairs("nearfield")) == 28
     with pytest.raises(ValueError, match="set_name must be one of"):
         load_fema_p695_pairs("far")
+
+
+def test_the_pair_names_are_exported_from_fpb_env_motion():
+    import fpb_env.motion as motion
+    from fpb_env.motion import pair_loading, pairs, rotd
+
+    assert motion.GroundMotionPair is pairs.GroundMotionPair and motion.load_pairs is pair_loading.load_pairs
+    assert motion.load_fema_p695_pairs is pair_loading.load_fema_p695_pairs
+    assert motion.load_pair is pair_loading.load_pair
+    assert motion.rotd_spectrum is rotd.rotd_spectrum and motion.RotDSpectrum is rotd.RotDSpectrum
+    assert set(motion.__all__) <= set(dir(motion))
+    with pytest.raises(AttributeError, match="has no attribute 'nothing'"):
+        motion.nothing  # noqa: B018
