@@ -39,7 +39,7 @@ def test_the_ladder_scales_each_pair_to_each_rotd50_level_and_runs_it(bridge):
     df = rotd50_ladder(bridge, pairs, 1.0, [0.2, 0.5], dt=DT)
     assert isinstance(df, pd.DataFrame) and len(df) == 4
     assert list(df["record"]) == ["p0", "p0", "p1", "p1"] and list(df["level_g"]) == [0.2, 0.5, 0.2, 0.5]
-    for key in ("DBR1", "VPR1", "DDR", "DB1_x", "DB1_y", "scale_factor", "rotd50_unscaled_g"):
+    for key in ("DBR1", "VPR1", "DDR", "S1_x", "S1_y", "scale_factor", "rotd50_unscaled_g"):
         assert key in df.columns, key
     np.testing.assert_allclose(df["scale_factor"] * df["rotd50_unscaled_g"], df["level_g"], rtol=1e-12)
     # a row is the run of the scaled pair, bit for bit
@@ -58,8 +58,9 @@ def test_the_incidence_sweep_rotates_the_record(bridge):
     assert list(df["incidence_deg"]) == [0.0, 90.0, 180.0] and set(df["record"]) == {uni.name}
     at0, at90, at180 = (df.iloc[i] for i in range(3))
     # h2 = 0: at 0 deg the record acts along x only, at 90 deg along y only
-    assert at0["DB1_y"] == 0.0 and at0["DB1_x"] > 0.0 and at0["DBR1"] == pytest.approx(at0["DB1_x"], rel=1e-12)
-    assert at90["DB1_x"] == 0.0 and at90["DB1_y"] > 0.0
+    # (S1: the 1-D bearing sliding, deck minus pier top, as the resultant DBR1)
+    assert at0["S1_y"] == 0.0 and at0["S1_x"] > 0.0 and at0["DBR1"] == pytest.approx(at0["S1_x"], rel=1e-12)
+    assert at90["S1_x"] == 0.0 and at90["S1_y"] > 0.0 and at90["DBR1"] == pytest.approx(at90["S1_y"], rel=1e-12)
     # 180 deg is the record reversed in sign: the same peaks on the symmetric bridge
     for key in ("DBR1", "VPR1", "DDR"):
         assert at180[key] == pytest.approx(at0[key], rel=1e-9), key
