@@ -38,6 +38,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._threads import single_blas
 from ..model import _validate as check
 from ..units import STANDARD_GRAVITY
 from .ground_motion import GroundMotion
@@ -90,6 +91,7 @@ class RotDSpectrum:
         return self.rotd50 / STANDARD_GRAVITY
 
 
+@single_blas
 def rotated_peaks(u1: np.ndarray, u2: np.ndarray, angles_deg: np.ndarray = ROTD_ANGLES_DEG) -> np.ndarray:
     """Peak of ``|u1 cos(theta) + u2 sin(theta)|`` over time for each angle.
 
@@ -155,6 +157,7 @@ def _percentiles(percentile) -> np.ndarray:
     return q.astype(float)
 
 
+@single_blas
 def _rotd_all(a: GroundMotion, b: GroundMotion, periods, damping: float, q: np.ndarray):
     """(periods (n_p,), percentiles (n_q, n_p)) [m/s^2]."""
     _check_pair(a, b)
@@ -196,6 +199,7 @@ def rotd(a: GroundMotion, b: GroundMotion, periods, damping: float = 0.05, perce
     return out if np.ndim(percentile) else out[0]
 
 
+@single_blas
 def geomean_spectrum(a: GroundMotion, b: GroundMotion, periods, damping: float = 0.05) -> np.ndarray:
     """Geometric-mean pseudo-acceleration spectrum ``sqrt(Sa_a Sa_b)`` [m/s^2].
 
@@ -212,6 +216,7 @@ def geomean_spectrum(a: GroundMotion, b: GroundMotion, periods, damping: float =
     return np.sqrt(response_spectrum(a, periods, damping).sa * response_spectrum(b, periods, damping).sa)
 
 
+@single_blas
 def rotd_spectrum(a: GroundMotion, b: GroundMotion, periods, damping: float = 0.05, name: str = "") -> RotDSpectrum:
     """RotD0, RotD50, RotD100 and both component spectra in one pass.
 
