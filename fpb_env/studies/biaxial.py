@@ -111,9 +111,17 @@ def _run_all(bridge: Any, jobs: list[tuple], workers: int) -> list[dict[str, flo
         from concurrent.futures import ProcessPoolExecutor
 
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        with ProcessPoolExecutor(n, mp_context=mp.get_context(method), initializer=_pool_init,
-                                 initargs=(model, os.getpid())) as pool:  # fmt: skip
-            return first + list(pool.map(_simulate, rest))
+        pool = ProcessPoolExecutor(n, mp_context=mp.get_context(method), initializer=_pool_init,
+                                   initargs=(model, os.getpid()))  # fmt: skip
+        try:
+            out = first + list(pool.map(_simulate, rest))
+        except BaseException:  # Ctrl-C or a failed run: the running ones are not waited for
+            for proc in list((getattr(pool, "_processes", None) or {}).values()):
+                proc.terminate()
+            pool.shutdown(wait=False)
+            raise
+        pool.shutdown(wait=True)
+        return out
     finally:
         _MODEL = previous
 
