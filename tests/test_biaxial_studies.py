@@ -105,3 +105,12 @@ def test_the_sweep_refuses_bad_input_by_name_before_any_run(pair, angles, exc, m
     with pytest.raises(exc, match=match):
         incidence_sweep(None, pair, angles, dt=DT)
 
+
+
+def test_a_unidirectional_pair_runs_as_the_1d_record(bridge):
+    from fpb_env.biaxial import simulate_2d
+
+    gm = _pair(5, "one").component(0)
+    for theta in (0.0, 30.0):
+        as_pair = simulate_2d(bridge, GroundMotionPair.unidirectional(gm), DT, incidence_deg=theta).peaks()
+        assert as_pair == simulate_2d(bridge, gm, DT, incidence_deg=theta).peaks(), theta
