@@ -12,6 +12,7 @@ from fpb_env._threads import openmp_wait_defaults
 from fpb_env.commands.outputs import UsageError, check_input_dir, check_output_file, fail
 
 from .accuracy import bench_accuracy
+from .biaxial import bench_biaxial
 from .cold import DEFAULT_ROWS, ROWS, bench_cold, check_source, default_source, parse_rows
 from .common import DEFAULT_RECORDS, jsonable, machine_info, records, truncate
 from .env import bench_vector_env
@@ -37,7 +38,8 @@ def main(argv=None) -> dict | int:
     p.add_argument(
         "--skip",
         default="",
-        help="comma-separated sections to skip: single,batch,accuracy,opensees,opensees-nonlinear,env,viaduct",
+        help="comma-separated sections to skip: single,batch,biaxial,accuracy,opensees,opensees-nonlinear,env,"
+        "viaduct",
     )
     p.add_argument("--cold", action="store_true",
                    help="only the cold-start table: each row in a fresh process on an empty numba cache")
@@ -99,6 +101,9 @@ def main(argv=None) -> dict | int:
             f"{r256['bridge_steps_per_s']:,.0f}, "
             f"{r256['threads']} thread(s))"
         )
+    if "biaxial" not in skip:
+        out["biaxial"] = bench_biaxial(kobe_short, 0.005, repeat, quick=quick, target=5e4 if quick else 1e6,
+                                       max_steps=10_000 if quick else 50_000)  # fmt: skip
     refs = {}
     if "accuracy" not in skip:
         if quick:
