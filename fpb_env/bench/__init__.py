@@ -5,6 +5,9 @@ Sections (each prints a table; ``--out`` writes everything as JSON):
 1. Simulated steps per second of one bridge (each configuration, shear-balance method and linear
    path, paper mesh) and bridge-steps per second of ``fpb_env.sim.batch.BatchStepper`` for
    N = 1, 16, 256, 1024 bridges, 4 steps per call.
+   "biaxial" (``--skip biaxial``; :mod:`fpb_env.bench.biaxial`): the bidirectional bridge's
+   ``Stepper2D``, ``simulate_2d`` and ``BatchStepper2D`` (N = 8, 64) beside the 1-D ones on the
+   same longitudinal bridge and record, and the ratio 2-D / 1-D (the goal: >= 0.4).
 2. Accuracy against cost: the peak error (max over the Table II keys of |ours/ref - 1|) against the
    independent event-driven reference (:mod:`fpb_env.analysis.reference`) for dt = 0.02 ... 0.001 s, for
    our exact method and for the regularised Newmark baseline (``fpb_env.sim.newmark``) at the same dt,

@@ -210,7 +210,7 @@ def bench_batch_2d(gm: GroundMotion, dt: float, sizes, target: float, repeat: in
 
 
 def bench_biaxial(gm: GroundMotion, dt: float, repeat: int, *, quick: bool = False, sizes=(8, 64),
-                  target: float = 1e6, max_steps: int = 50_000) -> dict:  # fmt: skip
+                  target: float = 2e5, max_steps: int = 50_000) -> dict:  # fmt: skip
     """The whole section: single bridge, ``simulate_2d``, batch; and whether the goal is met.
 
     ``gm`` is the single rows' record (Kobe in ``fpb-env bench``; 15 s with ``--quick``); the true

@@ -102,7 +102,7 @@ def main(argv=None) -> dict | int:
             f"{r256['threads']} thread(s))"
         )
     if "biaxial" not in skip:
-        out["biaxial"] = bench_biaxial(kobe_short, 0.005, repeat, quick=quick, target=5e4 if quick else 1e6,
+        out["biaxial"] = bench_biaxial(kobe_short, 0.005, repeat, quick=quick, target=5e4 if quick else 2e5,
                                        max_steps=10_000 if quick else 50_000)  # fmt: skip
     refs = {}
     if "accuracy" not in skip:
