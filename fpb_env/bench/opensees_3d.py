@@ -212,8 +212,8 @@ def rigid_mass_run(ops, mass: float, radius: float, friction, ag: np.ndarray, re
     t2 = time.perf_counter()
     ops.wipe()
     rows = np.vstack([[0.0, 0.0, 0.0, 0.0, W], rows]) if len(rows) else np.array([[0.0, 0.0, 0.0, 0.0, W]])
-    return {"t": np.arange(len(rows)) * dt, "u": rows[:, :2], "f": rows[:, 2:4], "N": rows[:, 4],
-            "core_s": t2 - t1, "whole_s": time.perf_counter() - t0, "retried_by": retried, "failed": failed}  # fmt: skip
+    return {"t": np.arange(len(rows)) * dt, "u": rows[:, :2], "f": rows[:, 2:4], "N": rows[:, 4], "core_s": t2 - t1,
+            "whole_s": time.perf_counter() - t0, "retried_by": retried, "failed": failed}  # fmt: skip
 
 
 def _spec_parts(spec):
@@ -332,7 +332,7 @@ def ground_loads(ops, spec) -> dict[int, np.ndarray]:
     out = {}
     for d in range(2):
         r = np.zeros(len(M))
-        for (nd, dof), e in eqs.items():
+        for (_, dof), e in eqs.items():
             if dof == d:
                 r[e] = 1.0
         E = -M @ r
@@ -362,7 +362,8 @@ def bridge_checks(ops, spec, model=None) -> dict:
                                      fpb_env.modal_analysis(model.y).periods]))[::-1]  # fmt: skip
     loads = ground_loads(ops, spec)
     mass_os = [-sum(v[d] for v in loads[d].values()) for d in range(2)]
-    mass_ours = [-float(model.x.ground_load.sum()), -float(model.y.ground_load.sum())]
+    mass_ours = [-sum(float(e) for e, lab in zip(m.ground_load, m.dof_labels, strict=True) if lab.endswith(".ux"))
+                 for m in (model.x, model.y)]  # the translations: E on a rotation is a coupling term of M
     same = len(T_os) == len(T_ours)
     return {
         "n_dof_opensees": n_eq,

@@ -17,6 +17,7 @@ from .common import DEFAULT_RECORDS, jsonable, machine_info, records, truncate
 from .env import bench_vector_env
 from .features import bench_features
 from .opensees import bench_opensees
+from .opensees_biaxial import bench_opensees_3d
 from .speed import bench_batch, bench_single, bench_vertical
 from .viaduct import bench_viaduct
 
@@ -37,7 +38,8 @@ def main(argv=None) -> dict | int:
     p.add_argument(
         "--skip",
         default="",
-        help="comma-separated sections to skip: single,batch,accuracy,opensees,opensees-nonlinear,env,viaduct",
+        help="comma-separated sections to skip: "
+        "single,batch,accuracy,opensees,opensees-nonlinear,opensees-3d,env,viaduct",
     )
     p.add_argument("--cold", action="store_true",
                    help="only the cold-start table: each row in a fresh process on an empty numba cache")
@@ -110,6 +112,8 @@ def main(argv=None) -> dict | int:
     if "opensees" not in skip:
         out["opensees"] = bench_opensees(kobe_short, 0.005, 1 if quick else 3, refs, quick=quick,
                                          nonlinear="opensees-nonlinear" not in skip)  # fmt: skip
+    if "opensees-3d" not in skip:
+        out["opensees_3d"] = bench_opensees_3d(quick)
     if "env" not in skip:
         out["env"] = bench_vector_env((1, 16) if quick else (1, 16, 256, 1024), quick, repeat)
         if "skipped" in out["env"]:
