@@ -43,8 +43,8 @@ def _core():
 @pytest.mark.parametrize("pendulum", ["spring", "element"])
 @pytest.mark.parametrize("angle", [0.0, 30.0, 135.0])
 def test_rigid_mass_stick_limit_is_a_circle(ops, pendulum, angle):
-    from fpb_env.bench.opensees_3d import rigid_mass_push
     from fpb_env.bench.opensees_model import OPENSEES_YIELD_DISP
+    from fpb_env.bench.opensees_rigid_mass import rigid_mass_push
 
     mu = 0.05
     r = rigid_mass_push(ops, M, R, CoulombFriction(mu), angle, 1.5 * mu * W, 150, gravity=G, pendulum=pendulum)
@@ -60,7 +60,7 @@ def test_rigid_mass_stick_limit_is_a_circle(ops, pendulum, angle):
 
 
 def _free(ops, pendulum, dt=0.005):
-    from fpb_env.bench.opensees_3d import rigid_mass_free
+    from fpb_env.bench.opensees_rigid_mass import rigid_mass_free
 
     mu, v0, th = 0.02, 0.5, np.radians(30.0)
     r = rigid_mass_free(ops, M, R, CoulombFriction(mu), v0, 30.0, dt, int(8 / dt), gravity=G, pendulum=pendulum)
@@ -89,7 +89,7 @@ def test_rigid_mass_free_sliding_is_the_coulomb_pendulum(ops, pendulum, rtol):
 
 
 def test_rigid_mass_normal_force_follows_the_vertical(ops):
-    from fpb_env.bench.opensees_3d import rigid_mass_run
+    from fpb_env.bench.opensees_rigid_mass import rigid_mass_run
 
     dt = 0.005
     t = np.arange(0.0, 4.0, dt)
@@ -103,7 +103,7 @@ def test_rigid_mass_normal_force_follows_the_vertical(ops):
 
 
 def test_bearing_variant_refused_by_name(ops):
-    from fpb_env.bench.opensees_3d import rigid_mass_build
+    from fpb_env.bench.opensees_rigid_mass import rigid_mass_build
 
     with pytest.raises(ValueError, match="pendulum must be one of .* got 'flat'"):
         rigid_mass_build(ops, M, R, CoulombFriction(0.05), pendulum="flat")

@@ -23,7 +23,12 @@ Sections (each prints a table; ``--out`` writes everything as JSON):
    vertical input, on the three paper records and three FEMA P695 far-field records
    (:mod:`fpb_env.bench.opensees_cases`; the OpenSees model in
    :mod:`fpb_env.bench.opensees_nonlinear`): peak pier shear, sliding, ductility, residuals, their
-   deviations and the wall-time ratio, every case's largest deviation in the JSON.
+   deviations and the wall-time ratio, every case's largest deviation in the JSON. Then (3c,
+   ``--skip opensees-3d``) both horizontal directions in OpenSees 3-D (``singleFPBearing``, its
+   circular friction; :mod:`fpb_env.bench.opensees_biaxial` on :mod:`fpb_env.bench.opensees_3d`):
+   a rigid mass on one bearing under a 3-component record and the 2-D paper bridge under three
+   FEMA P695 far-field pairs, against ``fpb_env.biaxial.simulate_2d``: the peak resultant bearing
+   displacement and pier shear, each case's largest deviation under ``opensees_3d``.
 4. Env steps per second for N = 1, 16, 256, 1024 through ``gymnasium.make_vec`` (the native
    vector env) and through the SB3 adapter (:mod:`fpb_env.bench.vec_env`'s timings).
 5. Viaduct scaling: step cost against n_dof and the number of bearings q, modal and full paths.

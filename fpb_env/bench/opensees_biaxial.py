@@ -36,7 +36,8 @@ import numpy as np
 
 from fpb_env.units import STANDARD_GRAVITY
 
-from .opensees_3d import bridge_checks, bridge_run, rigid_mass_run
+from .opensees_3d import bridge_checks, bridge_run
+from .opensees_rigid_mass import rigid_mass_run
 
 DT = 0.005  # [s]
 SUBSTEPS = 2  # OpenSees steps per step of ours (dt / 2: its peaks move < 0.3 % from dt)
@@ -48,23 +49,19 @@ RIGID_MASS_WEIGHT = 3.85e6  # [N] the paper's bearing load
 QUICK_S = 10.0  # [s] the --quick record length
 
 
-def fema_pair(name: str, set_name: str = "farfield"):
-    """The FEMA P695 pair ``name`` (e.g. ``"p695_farfield_01"``): components a, b as a GroundMotionPair."""
-    from fpb_env.motion.pairs import GroundMotionPair
-    from fpb_env.motion.suites import load_fema_p695
-
-    recs = {r.name: r for r in load_fema_p695(set_name)}
-    return GroundMotionPair.from_motions(recs[name + "a"], recs[name + "b"])
-
-
 def fema_pairs(set_name: str = "nearfield") -> list:
-    """Every pair of a FEMA P695 set (components a, b), in record order."""
-    from fpb_env.motion.pairs import GroundMotionPair
-    from fpb_env.motion.suites import load_fema_p695
+    """Every pair of a FEMA P695 set (components a, b; ``fpb_env.motion.pair_loading.load_fema_p695_pairs``)."""
+    from fpb_env.motion.pair_loading import load_fema_p695_pairs
 
-    recs = {r.name: r for r in load_fema_p695(set_name)}
-    stems = sorted({n[:-1] for n in recs})
-    return [GroundMotionPair.from_motions(recs[s + "a"], recs[s + "b"]) for s in stems]
+    return list(load_fema_p695_pairs(set_name))
+
+
+def fema_pair(name: str, set_name: str = "farfield"):
+    """The FEMA P695 pair ``name`` (e.g. ``"p695_farfield_01"``: components a, b)."""
+    by_name = {p.name: p for p in fema_pairs(set_name)}
+    if name not in by_name:
+        raise ValueError(f"no FEMA P695 {set_name} pair named {name!r}")
+    return by_name[name]
 
 
 def _truncated(pair, seconds: float | None):
@@ -218,7 +215,7 @@ def bench_opensees_3d(quick: bool = False, dt: float = DT) -> dict:
     try:
         ops = import_opensees()
         from fpb_env.biaxial import biaxial_paper_bridge, simulate_2d  # noqa: F401
-        from fpb_env.motion.pairs import GroundMotionPair  # noqa: F401
+        from fpb_env.motion.pair_loading import load_fema_p695_pairs  # noqa: F401
     except ImportError as exc:
         print(f"\n[3c] OpenSees 3-D: skipped ({exc})")
         return {"skipped": str(exc)}
