@@ -35,7 +35,7 @@ def ops(tmp_path_factory):
 def _core():
     try:
         from fpb_env.biaxial import biaxial_paper_bridge, simulate_2d  # noqa: F401
-        from fpb_env.motion.pairs import GroundMotionPair  # noqa: F401
+        from fpb_env.motion.pair_loading import load_fema_p695_pairs  # noqa: F401
     except ImportError as exc:
         pytest.skip(f"the 2-D core is not available: {exc}")
 

@@ -102,18 +102,26 @@ def compare_rigid_mass(ops, quick: bool = False, dt: float = DT, substeps: int =
     mass = RIGID_MASS_WEIGHT / STANDARD_GRAVITY
     pair = _truncated(fema_pair(RIGID_MASS_PAIR), QUICK_S if quick else None)
     av = synthetic_vertical(pair.component(0), seed=0).vertical
-    pair = type(pair)(pair.h1, pair.h2, pair.dt, name=pair.name, metadata=pair.metadata, vertical=av)
-    ag = np.column_stack([*pair.components(0.0), av])
-    n = int(np.floor(pair.duration / dt + 1e-9))
-    os_ = rigid_mass_run(ops, mass, brg.radius, brg.friction, ag, pair.dt, dt, n, substeps=substeps,
-                         pendulum=pendulum)  # fmt: skip
+    pair_v = type(pair)(pair.h1, pair.h2, pair.dt, name=pair.name, metadata=pair.metadata, vertical=av)
     model = rigid_mass_model(mass, brg.radius, brg.friction)
+    vertical_skipped = None
     t0 = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = simulate_2d(model, pair, dt)
+        try:
+            res = simulate_2d(model, pair_v, dt)
+        except ValueError as exc:  # a 2-D core without the vertical path: both models horizontal
+            if "vertical" not in str(exc):
+                raise
+            vertical_skipped = str(exc)
+            t0 = time.perf_counter()
+            res = simulate_2d(model, pair, dt)
     ours_s = time.perf_counter() - t0
-    m = min(len(os_["u"]), len(res.t))
+    ag = np.column_stack(pair.components(0.0) if vertical_skipped else [*pair.components(0.0), av])
+    n = int(np.floor(pair.duration / dt + 1e-9))
+    os_ = rigid_mass_run(ops, mass, brg.radius, brg.friction, ag, pair.dt, dt, n, substeps=substeps,
+                         pendulum=pendulum)  # fmt: skip
+    m = min(len(os_["u"]), len(res.time))
     u_ours = np.column_stack([res.x.displacement[:m, 0], res.y.displacement[:m, 0]])
     f_ours = np.column_stack([res.x.friction_force[:m, 0], res.y.friction_force[:m, 0]])
     f_ours = f_ours - (RIGID_MASS_WEIGHT / brg.radius) * u_ours  # + the pendulum: the bearing force on the mass
@@ -122,9 +130,10 @@ def compare_rigid_mass(ops, quick: bool = False, dt: float = DT, substeps: int =
     u_os, f_os = os_["u"][:m], os_["f"][:m]
     ops_ = {"DBR": [float(np.hypot(*u_os.T).max()) * 100], "VPR": [float(np.hypot(*f_os.T).max()) / 1e3],
             "DB_x": float(np.abs(u_os[:, 0]).max()) * 100, "DB_y": float(np.abs(u_os[:, 1]).max()) * 100}  # fmt: skip
-    return _case("rigid mass", pair, True, ours, ops_, os_, ours_s, m - 1,
+    return _case("rigid mass", pair, vertical_skipped is None, ours, ops_, os_, ours_s, m - 1,
                  {"N_opensees_kN": [float(os_["N"].min()) / 1e3, float(os_["N"].max()) / 1e3],
-                  "pga_v_g": float(np.abs(av).max()) / STANDARD_GRAVITY})  # fmt: skip
+                  "pga_v_g": float(np.abs(av).max()) / STANDARD_GRAVITY if vertical_skipped is None else 0.0,
+                  "vertical_skipped": vertical_skipped})  # fmt: skip
 
 
 def _case(kind: str, pair, vertical: bool, ours: dict, os_f: dict, os_run: dict, ours_s: float, steps: int,
@@ -163,7 +172,7 @@ def compare_bridge(ops, spec, pair, dt: float = DT, substeps: int = SUBSTEPS, pe
         warnings.simplefilter("ignore")
         res = simulate_2d(spec, pair, dt)
     ours_s = time.perf_counter() - t0
-    m = min(len(os_["DB"]), len(res.t))
+    m = min(len(os_["DB"]), len(res.time))
     S = os_["DB"][:m] - os_["DP"][:m]
     n_p = S.shape[1]
     os_f = {"DBR": (_peaks_2d(S) * 100).tolist(), "VPR": (_peaks_2d(os_["VP"][:m]) / 1e3).tolist()}
