@@ -32,7 +32,7 @@ from fpb_env.bench.opensees_biaxial import fema_pairs
 
 
 def peak(res, prefix: str) -> float:
-    """The largest resultant peak ``prefix{i}`` over bearings / piers [m or N]."""
+    """The largest resultant peak ``prefix{i}`` over bearings / piers (``BiaxialResult.peaks`` units: cm, kN)."""
     pk = res.peaks()
     return max(v for k, v in pk.items() if k.startswith(prefix) and k[len(prefix):].isdigit())
 
@@ -53,12 +53,12 @@ def study(set_name: str = "nearfield", incidence_deg: float = 0.0, limit: int | 
             rc = simulate_2d(coupled, pair, dt, incidence_deg=incidence_deg)
             ru = simulate_2d(uncoupled, pair, dt, incidence_deg=incidence_deg)
             row = {"record": pair.name, "pga_g": [float(np.abs(h).max()) / 9.80665 for h in (pair.h1, pair.h2)]}
-            for key, prefix, unit in (("DBR", "DBR", 100.0), ("VPR", "VPR", 1e-3)):
-                c, u = peak(rc, prefix), peak(ru, prefix)
-                row[f"{key}_coupled"], row[f"{key}_uncoupled"] = c * unit, u * unit
+            for key in ("DBR", "VPR"):  # [cm], [kN]
+                c, u = peak(rc, key), peak(ru, key)
+                row[f"{key}_coupled"], row[f"{key}_uncoupled"] = c, u
                 row[f"{key}_ratio"] = u / c
             rows.append(row)
-            print(f"  {pair.name:<24} DBR coupled {row['DBR_coupled']:7.2f} cm, uncoupled {row['DBR_uncoupled']:7.2f}"
+            print(f"  {pair.name:<26} DBR coupled {row['DBR_coupled']:7.2f} cm, uncoupled {row['DBR_uncoupled']:7.2f}"
                   f" cm, ratio {row['DBR_ratio']:.3f}; VPR ratio {row['VPR_ratio']:.3f}", flush=True)  # fmt: skip
     summary = {}
     for key in ("DBR", "VPR"):
@@ -84,9 +84,10 @@ def figure(out: dict, path: Path) -> None:
     k = np.arange(len(rows))
     a1.bar(k, ratio, color=np.where(ratio < 1, "tab:red", "tab:blue"))
     a1.axhline(1.0, color="k", lw=0.8)
+    a1.set_ylim(min(0.8, ratio.min() - 0.05), max(1.1, ratio.max() + 0.05))
     a1.axhline(ratio.mean(), color="tab:gray", ls="--", lw=0.8, label=f"mean {ratio.mean():.3f}")
     a1.set_xticks(k, [r["record"].replace("p695_", "") for r in rows], rotation=90, fontsize=7)
-    a1.set_ylabel("peak resultant bearing displacement,\nuncoupled / coupled [-]")
+    a1.set_ylabel("peak resultant bearing displacement,\nuncoupled / coupled [-] (red: < 1)")
     a1.set_title(f"FEMA P695 {out['set']} pairs, incidence {out['incidence_deg']:g} deg")
     a1.legend(fontsize=8)
     lim = [0, 1.05 * max(c.max(), u.max())]
