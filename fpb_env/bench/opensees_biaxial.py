@@ -123,14 +123,18 @@ def compare_rigid_mass(ops, quick: bool = False, dt: float = DT, substeps: int =
                          pendulum=pendulum)  # fmt: skip
     m = min(len(os_["u"]), len(res.time))
     u_ours = np.column_stack([res.x.displacement[:m, 0], res.y.displacement[:m, 0]])
-    f_ours = np.column_stack([res.x.friction_force[:m, 0], res.y.friction_force[:m, 0]])
-    f_ours = f_ours - (RIGID_MASS_WEIGHT / brg.radius) * u_ours  # + the pendulum: the bearing force on the mass
+
+    def column(r):  # friction, plus the vertical path's pendulum part (N - W) u / R, if any
+        return r.friction_force[:m, 0] + (0.0 if r.vertical is None else r.vertical.pendulum_force[:m, 0])
+
+    # the bearing force on the mass: that, and the pendulum's constant part W u / R (in K)
+    f_ours = np.column_stack([column(res.x), column(res.y)]) - (RIGID_MASS_WEIGHT / brg.radius) * u_ours
     ours = {"DBR": [float(np.hypot(*u_ours.T).max()) * 100], "VPR": [float(np.hypot(*f_ours.T).max()) / 1e3],
             "DB_x": float(np.abs(u_ours[:, 0]).max()) * 100, "DB_y": float(np.abs(u_ours[:, 1]).max()) * 100}
     u_os, f_os = os_["u"][:m], os_["f"][:m]
-    ops_ = {"DBR": [float(np.hypot(*u_os.T).max()) * 100], "VPR": [float(np.hypot(*f_os.T).max()) / 1e3],
+    os_f = {"DBR": [float(np.hypot(*u_os.T).max()) * 100], "VPR": [float(np.hypot(*f_os.T).max()) / 1e3],
             "DB_x": float(np.abs(u_os[:, 0]).max()) * 100, "DB_y": float(np.abs(u_os[:, 1]).max()) * 100}  # fmt: skip
-    return _case("rigid mass", pair, vertical_skipped is None, ours, ops_, os_, ours_s, m - 1,
+    return _case("rigid mass", pair, vertical_skipped is None, ours, os_f, os_, ours_s, m - 1,
                  {"N_opensees_kN": [float(os_["N"].min()) / 1e3, float(os_["N"].max()) / 1e3],
                   "pga_v_g": float(np.abs(av).max()) / STANDARD_GRAVITY if vertical_skipped is None else 0.0,
                   "vertical_skipped": vertical_skipped})  # fmt: skip
