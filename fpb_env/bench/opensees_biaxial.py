@@ -109,7 +109,7 @@ def compare_rigid_mass(ops, quick: bool = False, dt: float = DT, substeps: int =
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            res = simulate_2d(model, pair_v, dt)
+            res = simulate_2d(model, pair_v, dt, pendulum_stiffness=[RIGID_MASS_WEIGHT / brg.radius] * 2)
         except ValueError as exc:  # a 2-D core without the vertical path: both models horizontal
             if "vertical" not in str(exc):
                 raise
@@ -124,12 +124,19 @@ def compare_rigid_mass(ops, quick: bool = False, dt: float = DT, substeps: int =
     m = min(len(os_["u"]), len(res.time))
     u_ours = np.column_stack([res.x.displacement[:m, 0], res.y.displacement[:m, 0]])
 
-    def column(r):  # friction, plus the vertical path's pendulum part (N - W) u / R, if any
-        return r.friction_force[:m, 0] + (0.0 if r.vertical is None else r.vertical.pendulum_force[:m, 0])
+    def column(r, varying: bool):  # friction, and (varying) the vertical path's pendulum part (N - W) u / R
+        h = 0.0 if (r.vertical is None or not varying) else r.vertical.pendulum_force[:m, 0]
+        return r.friction_force[:m, 0] + h
 
-    # the bearing force on the mass: that, and the pendulum's constant part W u / R (in K)
-    f_ours = np.column_stack([column(res.x), column(res.y)]) - (RIGID_MASS_WEIGHT / brg.radius) * u_ours
+    # the bearing force on the mass: that, and the pendulum's constant part W u / R (in K). The
+    # force compared is friction + W u / R, what OpenSees's "spring" pendulum (a linear W/R spring
+    # beside the friction-only element) can carry; ours also has the part (N - W) u / R of the
+    # pendulum that follows N(t), reported beside it ("VPR_with_varying_pendulum")
+    kw = RIGID_MASS_WEIGHT / brg.radius
+    f_ours = np.column_stack([column(res.x, False), column(res.y, False)]) - kw * u_ours
+    f_full = np.column_stack([column(res.x, True), column(res.y, True)]) - kw * u_ours
     ours = {"DBR": [float(np.hypot(*u_ours.T).max()) * 100], "VPR": [float(np.hypot(*f_ours.T).max()) / 1e3],
+            "VPR_with_varying_pendulum": [float(np.hypot(*f_full.T).max()) / 1e3],
             "DB_x": float(np.abs(u_ours[:, 0]).max()) * 100, "DB_y": float(np.abs(u_ours[:, 1]).max()) * 100}
     u_os, f_os = os_["u"][:m], os_["f"][:m]
     os_f = {"DBR": [float(np.hypot(*u_os.T).max()) * 100], "VPR": [float(np.hypot(*f_os.T).max()) / 1e3],

@@ -41,7 +41,8 @@ def _components(motion, incidence_deg: float) -> tuple[GroundMotion, GroundMotio
 
 @single_blas
 def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0, capacity=None,
-                duration: float | None = None, vertical: bool = True) -> BiaxialResult:  # fmt: skip
+                duration: float | None = None, vertical: bool = True,
+                pendulum_stiffness=None) -> BiaxialResult:  # fmt: skip
     """Simulate a bidirectional bridge under a record pair at a constant step.
 
     Parameters
@@ -64,6 +65,10 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
         the vertical path (:func:`fpb_env.biaxial.vertical.run_vertical`: the bearings' normal
         loads ``N = W (1 + a_gz / g)`` drive their friction circles and pendulum stiffness
         ``N / R``); False ignores the component.
+    pendulum_stiffness : array_like, optional
+        ``W / R`` [N/m] of each friction element in the stepper's order (x elements, then y; 0
+        for devices), for the vertical path of a model without a spec (``from_matrices``); from
+        the spec's bearings otherwise.
 
     Returns
     -------
@@ -94,7 +99,7 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     if av is None:
         stepper.advance(np.ascontiguousarray(ag[1:]), cap)
     else:
-        runs = run_vertical(stepper, GroundMotion(np.asarray(av), motion.dt).sample(t), ag, cap)
+        runs = run_vertical(stepper, GroundMotion(np.asarray(av), motion.dt).sample(t), ag, cap, pendulum_stiffness)
     Zx, Zy = stepper.physical(n_steps)
     qx = model.x.n_friction
     parts = []

@@ -17,15 +17,26 @@ from .._compiled.layout import plain
 from ..sim.vertical import VerticalRun, schedules
 
 
-def run_vertical(stepper, av: np.ndarray, ag: np.ndarray, cap: np.ndarray) -> tuple[VerticalRun, VerticalRun]:
+def run_vertical(stepper, av: np.ndarray, ag: np.ndarray, cap: np.ndarray,
+                 pendulum_stiffness=None) -> tuple[VerticalRun, VerticalRun]:  # fmt: skip
     """Step a reset ``Stepper2D`` over the grid of ``ag`` ``(n_steps + 1, 2)`` with ``a_gz`` on
     it ``av`` ``(n_steps + 1,)`` and the multipliers ``cap`` ``(n_steps, q)``; the histories are
     left in the stepper (``Z, F, S, V, iters``). Returns each direction's ``VerticalRun``
-    (normal forces, coefficients, kappa and the pendulum part ``h`` of the column forces)."""
+    (normal forces, coefficients, kappa and the pendulum part ``h`` of the column forces);
+    ``pendulum_stiffness``: ``W / R`` per element in the stepper's order, for models without a
+    spec (``fpb_env.sim.vertical.pendulum_stiffness_of``)."""
     lay = stepper.layout
     model = stepper.model
     dt = stepper.dt
-    sx, sy = schedules(model.x, av, dt), schedules(model.y, av, dt)
+    qx = model.x.n_friction
+    kx = ky = None
+    if pendulum_stiffness is not None:
+        k = np.asarray(pendulum_stiffness, dtype=float).reshape(-1) if np.size(pendulum_stiffness) else None
+        if k is None or k.size != model.n_friction:
+            raise ValueError(f"pendulum_stiffness must have one value per friction element ({model.n_friction}: "
+                             f"x first, then y), got {np.size(pendulum_stiffness)}")  # fmt: skip
+        kx, ky = k[:qx], k[qx:]
+    sx, sy = schedules(model.x, av, dt, kx), schedules(model.y, av, dt, ky)
     both = {k: np.ascontiguousarray(np.hstack([getattr(sx, k), getattr(sy, k)])[1:])
             for k in ("normal_force", "mu_max", "mu_min", "kappa")}  # fmt: skip
     rec = lay.record
@@ -45,7 +56,6 @@ def run_vertical(stepper, av: np.ndarray, ag: np.ndarray, cap: np.ndarray) -> tu
         raise ValueError("the state is not finite or out of range on the vertical path: the ground acceleration "
                          "or the capacities are out of range")  # fmt: skip
     stepper.step_count += m
-    qx = model.x.n_friction
     out = []
     for s, cols in ((sx, slice(0, qx)), (sy, slice(qx, q))):
         Hd = np.vstack([np.zeros((1, cols.stop - cols.start)), H[:, cols]])
