@@ -1,6 +1,6 @@
 """Registration of the ``fpb_env`` environments with Gymnasium.
 
-``import fpb_env`` calls :func:`register_envs` (the v0 and v1 ids), so
+``import fpb_env`` calls :func:`register_envs` (the v0, v1 and bidirectional ids), so
 ``gymnasium.make("fpb_env/FPBBridge-v0")``
 works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
 Every id also has a ``vector_entry_point``, the native
@@ -34,10 +34,17 @@ V1_ENV_KWARGS: dict[str, dict[str, Any]] = {
 }
 V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
+#: the bidirectional bridge (issue 21): both abutment devices, the FEMA P695 far-field pairs
+ENV2D_ENTRY_POINT = "fpb_env.envs.bridge2d_env:FPBBridge2DEnv"
+ENV2D_VECTOR_ENTRY_POINT = "fpb_env.envs.vector2d_env:FPBBridge2DVectorEnv"
+ENV2D_KWARGS: dict[str, dict[str, Any]] = {
+    "fpb_env/FPBBridge2D-v0": {"action": "devices", "ground_motions": "fema-farfield"},
+}
+ENV2D_IDS: tuple[str, ...] = tuple(ENV2D_KWARGS)
 
 
 def register_envs() -> None:
-    """Register every id of :data:`ENV_IDS` and :data:`V1_IDS` not yet in
+    """Register every id of :data:`ENV_IDS`, :data:`V1_IDS` and :data:`ENV2D_IDS` not yet in
     ``gymnasium.registry`` (idempotent).
 
     With a v1 id registered, Gymnasium's ``make`` of the matching v0 id warns that it "is out
@@ -46,6 +53,7 @@ def register_envs() -> None:
     """
     _register(ENV_KWARGS)
     _register(V1_ENV_KWARGS)
+    _register(ENV2D_KWARGS, ENV2D_ENTRY_POINT, ENV2D_VECTOR_ENTRY_POINT)
 
 
 def register_v1_envs() -> None:
@@ -53,14 +61,15 @@ def register_v1_envs() -> None:
     _register(V1_ENV_KWARGS)
 
 
-def _register(table: dict[str, dict[str, Any]]) -> None:
+def _register(table: dict[str, dict[str, Any]], entry_point: str = ENTRY_POINT,
+              vector_entry_point: str = VECTOR_ENTRY_POINT) -> None:
     for env_id, kwargs in table.items():
         if env_id in gymnasium.registry:
             continue
         gymnasium.register(
             id=env_id,
-            entry_point=ENTRY_POINT,
-            vector_entry_point=VECTOR_ENTRY_POINT,
+            entry_point=entry_point,
+            vector_entry_point=vector_entry_point,
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=dict(kwargs),
         )

@@ -182,7 +182,8 @@ class Env2DCore:
         val[:, mp.kind == STUCK] = status[:, self._stuck_j] == 0
         val[:, mp.kind == ACT] = a_prev
         val[:, mp.kind == PEAK] = self.criterion_peaks(pk)
-        val[:, mp.kind == LEVEL] = level
+        if self.config.actuator_tau > 0.0:  # the actuator's state (without a lag it is the action)
+            val[:, mp.kind == LEVEL] = level
         with np.errstate(over="ignore"):
             return (val * mp.inv_scale).astype(np.float32)
 

@@ -198,6 +198,8 @@ class FPBBridge2DVectorEnv(VectorEnv):
 
     def _step_infos(self, rows: np.ndarray) -> dict[str, Any]:
         infos: dict[str, Any] = {}
+        if not rows.any():  # as SyncVectorEnv: no step keys when no sub-env stepped
+            return infos
         for key, vals in zip(STEP_KEYS, self.info_rows, strict=True):
             infos[key], infos["_" + key] = np.where(rows, vals, 0.0), rows.copy()
         return infos
