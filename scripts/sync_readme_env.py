@@ -141,11 +141,57 @@ def pages() -> dict[Path, str]:
     return out
 
 
+def pages2d() -> dict[Path, str]:
+    """The page of each bidirectional id (issue 21): its registration, spaces and a rollout, then
+    ``FPBBridge2DEnv.__doc__`` (``fpb_env/envs/_env2d_doc.py``), by path."""
+    import gymnasium as gym
+
+    from fpb_env.envs.bridge2d_env import FPBBridge2DEnv
+    from fpb_env.registration import ENV2D_ENTRY_POINT, ENV2D_KWARGS, ENV2D_VECTOR_ENTRY_POINT, MAX_EPISODE_STEPS
+
+    doc = inspect.cleandoc(FPBBridge2DEnv.__doc__)
+    summary, body = doc.split("\n", 1)
+    out = {}
+    for env_id, kwargs in ENV2D_KWARGS.items():
+        env = gym.make(env_id, ground_motions="synthetic")  # the spaces do not depend on the records
+        action, observation = str(env.action_space), str(env.observation_space)
+        env.close()
+        kw = ", ".join(f"{k}={v!r}" for k, v in kwargs.items())
+        lines = [
+            HEADER.format(src="fpb_env.registration and FPBBridge2DEnv.__doc__ (fpb_env/envs/_env2d_doc.py)"), "",
+            f"# {env_id}", "", summary, "",
+            "| | |", "| --- | --- |",
+            f"| id | `{env_id}` |",
+            f"| registration kwargs | `{kw}` |",
+            f"| action space | `{action}` |",
+            f"| observation space | `{observation}` |",
+            f"| entry point | `{ENV2D_ENTRY_POINT}` |",
+            f"| vector entry point | `{ENV2D_VECTOR_ENTRY_POINT}` (`gymnasium.make_vec(id, num_envs=N)`) |",
+            "| SB3 | `fpb_env.envs.sb3_vec2d.FPBBridge2DSB3VecEnv(n_envs, **kwargs)` |",
+            f"| max_episode_steps | {MAX_EPISODE_STEPS} (a safety cap; episodes end with the record) |", "",
+            "A short episode (a 2 s synthetic pair and a 0.5 s tail instead of the FEMA pairs, random actions):", "",
+            "```python", "import gymnasium as gym", "",
+            "import fpb_env  # noqa: F401  (registers the ids)", "",
+            f'env = gym.make("{env_id}", ground_motions="synthetic", synthetic_duration=2.0, tail_duration=0.5)',
+            "obs, info = env.reset(seed=0)",
+            "done, ret = False, 0.0",
+            "while not done:",
+            "    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())",
+            "    ret += reward",
+            "    done = terminated or truncated",
+            f"assert obs.shape == env.observation_space.shape == {eval_shape(observation)}",
+            "print(f\"return {ret:.4f}, peak resultant pier shear {info['peaks']['VPR1']:.0f} kN\")",
+            "```", "", table_bars(body.strip()), "",
+        ]  # fmt: skip
+        out[ENVS / f"{env_id.split('/', 1)[1]}.md"] = "\n".join(lines)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Write the pages (or, with ``--check``, report the stale ones)."""
     argv = sys.argv[1:] if argv is None else argv
     stale = []
-    for path, text in pages().items():
+    for path, text in {**pages(), **pages2d()}.items():
         if not path.is_file() or path.read_text() != text:
             stale.append(path)
             if "--check" not in argv:

@@ -287,3 +287,18 @@ def test_bad_actions_and_options_are_refused_by_name():
     vec.reset(seed=0)
     with pytest.raises(ValueError, match="action"):
         vec.step(np.array([[0.0, 0.0], [np.inf, 0.0]]))
+
+
+def test_docs_page_is_generated_from_the_docstring():
+    import importlib.util
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("sync_readme_env", root / "scripts" / "sync_readme_env.py")
+    sync = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sync)
+    pages = sync.pages2d()
+    assert [p.name for p in pages] == ["FPBBridge2D-v0.md"]
+    for path, text in pages.items():
+        assert path.is_file() and path.read_text() == text, f"{path.name} is stale: run scripts/sync_readme_env.py"
+    assert "FPBBridge2D-v0" in (root / "docs" / "envs" / "index.md").read_text()
