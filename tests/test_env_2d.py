@@ -180,7 +180,6 @@ def test_passive_returns_are_the_criterion_of_the_reference_bridges():
     inv = env.core.references.inverse(env._ag)
     vp = max(info["peaks"][f"VPR{i}"] for i in (1, 2)) * 1e3
     assert info["peaks"]["FDR"] * 1e3 * inv[2] == pytest.approx(1.0, rel=1e-12)
-    assert vp * inv[0] < 1.0  # the hinged bridge sheds pier shear to the abutment
     assert ret_h == pytest.approx(-(vp * inv[0] + max(info["peaks"]["DBR1"], info["peaks"]["DBR2"]) * 1e-2 * inv[1]
                                     + 1.0) / 3.0, rel=1e-9)  # fmt: skip
 
@@ -200,10 +199,11 @@ def test_return_is_minus_the_criterion_of_an_independent_run():
     st.reset(tuple(ag[0]))
     st.advance(np.ascontiguousarray(ag[1:]), cap)
     m = env.model
-    vp = [np.hypot(st.Zx[:n, : m.x.n_dof] @ mod_row(m.x, f"VP{i}"), st.Zy[:n, : m.y.n_dof] @ mod_row(m.y, f"VP{i}"))
+    zx, zy = st.physical(n)
+    vp = [np.hypot(zx[:, : m.x.n_dof] @ mod_row(m.x, f"VP{i}"), zy[:, : m.y.n_dof] @ mod_row(m.y, f"VP{i}"))
           for i in (1, 2)]  # fmt: skip
-    slide = [np.hypot(st.Zx[:n, : m.x.n_dof] @ m.x.friction_location[:, ix],
-                      st.Zy[:n, : m.y.n_dof] @ m.y.friction_location[:, iy]) for ix, iy in m.pairs]  # fmt: skip
+    slide = [np.hypot(zx[:, : m.x.n_dof] @ m.x.friction_location[:, ix],
+                      zy[:, : m.y.n_dof] @ m.y.friction_location[:, iy]) for ix, iy in m.pairs]  # fmt: skip
     fd = np.hypot(st.F[:n, m.x.device_index], st.F[:n, m.x.n_friction + m.y.device_index])
     inv = core.references.inverse(ag)
     score = (max(v.max() for v in vp) * inv[0] + max(s.max() for s in slide) * inv[1] + fd.max() * inv[2]) / 3

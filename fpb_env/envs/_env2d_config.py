@@ -5,7 +5,8 @@ Every observed quantity but the stick flags, the previous action, the running pe
 applied levels is one row of a linear map of the packed state
 ``s = [z_x; z_y; f; ag_x; ag_y]`` (``z_x = [q_x; q_dot_x]`` of the longitudinal model ``.x``,
 ``z_y`` of the transverse model ``.y``, both physical; ``f`` the friction forces, x elements
-first). The peak map ``P`` gives, per row, the signed quantities of the criterion: the pier base
+first), composed with the stepper's map from its own coordinates (``own_rows``), so the rows
+act on ``[z; f; ag]`` of ``Stepper2D`` directly. The peak map ``P`` gives, per row, the signed quantities of the criterion: the pier base
 shears ``VP`` in x and y, the bearing slidings in x and y and the device forces in x and y.
 Units: SI (N, m, m/s, m/s^2).
 """
@@ -141,9 +142,9 @@ class Maps:
 
     ``ctrl`` (q,) action entry driving each friction element (-1: none), ``lo``, ``hi`` its
     multiplier at level 0 and 1; ``level0`` (n_act,) starting levels and ``a0`` their actions;
-    ``L`` (n_lin, n_s) the linear observation rows; ``kind``, ``index``, ``inv_scale`` the
-    observation entries; ``P`` (n_p, n_s) the peak rows (VP x, VP y by pier, sliding x, y by
-    bearing, device force x, y); ``stuck`` the friction index whose status is each bearing's."""
+    ``L`` (n_lin, n_s) the linear observation rows (on the stepper's own packed state
+    ``[z; f; ag]``); ``kind``, ``index``, ``inv_scale`` the observation entries; ``P`` (n_p,
+    n_s) the peak rows (VP x, VP y by pier, sliding x, y by bearing, device force x, y)."""
 
     ctrl: np.ndarray
     lo: np.ndarray
@@ -163,8 +164,22 @@ class Maps:
     devices: tuple[int, int]
 
 
-def build_maps(c: Env2DConfig) -> Maps:
-    """The maps of a resolved configuration (see :class:`Maps`)."""
+def own_rows(R: np.ndarray, layout: Any, nx2: int, ny2: int) -> np.ndarray:
+    """Rows ``R`` on the physical packing ``[z_x; z_y; f; ag]`` as rows on the stepper's own
+    ``[z; f; ag]`` (``Stepper2D.layout``: ``z_x = T_x z[ix]``, ``z_y = T_y z[iy]``), so that
+    the fronts read the stepper's states without converting them."""
+    n2 = 2 * layout.n
+    out = np.zeros((R.shape[0], n2 + R.shape[1] - nx2 - ny2))
+    for idx, s, cols in ((layout.ix, layout.sx, slice(0, nx2)), (layout.iy, layout.sy, slice(nx2, nx2 + ny2))):
+        T = s.to_physical
+        out[:, idx] = R[:, cols] if T is None else R[:, cols] @ T
+    out[:, n2:] = R[:, nx2 + ny2 :]
+    return np.ascontiguousarray(out)
+
+
+def build_maps(c: Env2DConfig, layout: Any) -> Maps:
+    """The maps of a resolved configuration (see :class:`Maps`) on the packed states of the
+    stepper ``layout`` (``own_rows``)."""
     m = c.model
     mx, my = m.x, m.y
     nx, ny = mx.n_dof, my.n_dof
@@ -265,10 +280,10 @@ def build_maps(c: Env2DConfig) -> Maps:
           for ix, iy in m.pairs]  # fmt: skip
     P += [row(d, f_col=mod.device_index) for d, mod in dirs]
     return Maps(ctrl=ctrl, lo=lo, hi=hi, n_act=n_act, level0=level0, a0=a0,
-                L=np.ascontiguousarray(np.array(rows)), kind=np.array(kind, dtype=np.int64),
+                L=own_rows(np.array(rows), layout, 2 * nx, 2 * ny), kind=np.array(kind, dtype=np.int64),
                 index=np.array(index, dtype=np.int64), inv_scale=1.0 / np.array(scale),
                 labels=tuple(labels), scales=dict(zip(labels, scale, strict=True)),
-                P=np.ascontiguousarray(np.array(P)), n_piers=n_piers, n_bearings=len(m.pairs),
+                P=own_rows(np.array(P), layout, 2 * nx, 2 * ny), n_piers=n_piers, n_bearings=len(m.pairs),
                 devices=(int(dev[0]), int(dev[1])))  # fmt: skip
 
 

@@ -55,12 +55,15 @@ class Env2DCore:
     """
 
     def __init__(self, config: Env2DConfig) -> None:
+        from ..biaxial import Stepper2D
+
         self.config = c = config
-        self.maps = mp = build_maps(c)
         m = c.model
-        self.nx2, self.ny2 = 2 * m.x.n_dof, 2 * m.y.n_dof
+        #: the references' stepper; its layout maps the stepper's own coordinates to physical ones
+        self.ref_stepper = Stepper2D(m, c.dt)
+        self.maps = mp = build_maps(c, self.ref_stepper.layout)
         self.q = m.x.n_friction + m.y.n_friction
-        self.n_s = self.nx2 + self.ny2 + self.q + 2
+        self.n_s = mp.P.shape[1]
         self.n_act, self.n_obs = mp.n_act, mp.kind.size
         self.decay = float(np.exp(-c.dt / c.actuator_tau)) if c.actuator_tau > 0.0 else 0.0
         self._ctrl_j = np.flatnonzero(mp.ctrl >= 0)
@@ -195,10 +198,11 @@ class Env2DCore:
         return self.observe(S, np.zeros((1, self.q), dtype=np.int8), mp.a0[None], np.zeros((1, self.n_pk)),
                             mp.level0[None])[0]  # fmt: skip
 
-    def pack(self, zx: np.ndarray, zy: np.ndarray, f: np.ndarray, ag: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """The packed states ``[z_x, z_y, f, ag]`` of rows into ``out`` (N, n_s)."""
-        a, b, c = self.nx2, self.nx2 + self.ny2, self.nx2 + self.ny2 + self.q
-        out[:, :a], out[:, a:b], out[:, b:c], out[:, c:] = zx, zy, f, ag
+    def pack(self, z: np.ndarray, f: np.ndarray, ag: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """The packed states ``[z, f, ag]`` of rows into ``out`` (N, n_s); ``z`` in the stepper's
+        own coordinates (``Stepper2D.Z``, ``BatchStepper2D.z``)."""
+        a, b = z.shape[1], z.shape[1] + self.q
+        out[:, :a], out[:, a:b], out[:, b:] = z, f, ag
         return out
 
     def peaks(self, pk: np.ndarray) -> dict[str, float]:
@@ -239,21 +243,16 @@ class References:
         m = core.config.model
         e = m.x.friction[m.x.device_index]
         self.device_can_carry = e.normal_load * max(e.mu_max, e.mu_min) > 0.0
-        self._stepper = None
         self._cache: OrderedDict[tuple[int, bytes], np.ndarray] = OrderedDict()
 
     def run(self, ag: np.ndarray, cap: np.ndarray) -> np.ndarray:
         """``M`` (3,) of the run from rest on ``ag`` (n + 1, 2) with the constant multipliers ``cap``."""
-        from ..biaxial import Stepper2D
-
         core = self.core
         n = ag.shape[0] - 1
-        if self._stepper is None or self._block < n:
-            self._stepper, self._block = Stepper2D(core.config.model, core.config.dt, max_block=n), n
-        st = self._stepper
+        st = core.ref_stepper
         st.reset(tuple(ag[0]))
         st.advance(np.ascontiguousarray(ag[1:]), np.ascontiguousarray(np.broadcast_to(cap, (n, core.q))))
-        S = core.pack(st.Zx[:n], st.Zy[:n], st.F[:n], ag[1:], np.empty((n, core.n_s)))
+        S = core.pack(st.Z[:n], st.F[:n], ag[1:], np.empty((n, core.n_s)))
         pk = core.quantities(S).max(axis=0, keepdims=True)
         if not np.all(np.isfinite(pk)):
             raise ValueError("the reference run left the state's range: the ground acceleration is out of range")

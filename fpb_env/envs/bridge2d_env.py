@@ -123,7 +123,7 @@ class FPBBridge2DEnv(gym.Env):  # noqa: D101  (the page is _env2d_doc.ENV2D_DOC)
         ag = self._ag[off + 1 : off + 1 + sub]
         st = self.stepper
         st.advance(ag, self._cap[0])
-        S = core.pack(st.Zx[:sub], st.Zy[:sub], st.F[:sub], ag, self._S)
+        S = core.pack(st.Z[:sub], st.F[:sub], ag, self._S)
         step_max = core.quantities(S).max(axis=0, keepdims=True)
         self._k += 1
         self._a_prev[:] = a

@@ -153,7 +153,7 @@ class FPBBridge2DVectorEnv(VectorEnv):
             self._k[i], self._n_ctrl[i] = 0, d.n_ctrl
             self.ground_motions[i] = d.pair
             self.observations[i] = core.initial_obs(d.ag[0])
-        self.stepper.reset(list(index))
+        self.stepper.reset(list(index), np.array([d.ag[0] for d in draws]))
         self._done[index] = False
         self._autoreset[index] = False
         return [core.reset_info(d) for d in draws]
@@ -170,7 +170,7 @@ class FPBBridge2DVectorEnv(VectorEnv):
         for j in range(sub):
             ag = self._ag[self._rows, np.minimum(off + j + 1, last)]
             st.advance(ag[:, None, :], np.ascontiguousarray(self._cap[:, j : j + 1]))
-            S = core.pack(st.zx, st.zy, st.f, ag, self._S)
+            S = core.pack(st.z, st.f, ag, self._S)
             qv = core.quantities(S)
             step_max = qv if step_max is None else np.maximum(step_max, qv)
         self._k += 1
