@@ -6,8 +6,9 @@ applied levels is one row of a linear map of the packed state
 ``s = [z_x; z_y; f; ag_x; ag_y]`` (``z_x = [q_x; q_dot_x]`` of the longitudinal model ``.x``,
 ``z_y`` of the transverse model ``.y``, both physical; ``f`` the friction forces, x elements
 first), composed with the stepper's map from its own coordinates (``own_rows``), so the rows
-act on ``[z; f; ag]`` of ``Stepper2D`` directly. The peak map ``P`` gives, per row, the signed quantities of the criterion: the pier base
-shears ``VP`` in x and y, the bearing slidings in x and y and the device forces in x and y.
+act on ``[z; f; ag]`` of ``Stepper2D`` directly. The peak map ``P`` gives, per row, the signed
+quantities of the criterion: the pier base shears ``VP`` in x and y, the bearing slidings in x
+and y and the device forces in x and y.
 Units: SI (N, m, m/s, m/s^2).
 """
 
