@@ -21,10 +21,13 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._threads import openmp_wait_defaults
 from ..model import _validate as check
 from ..model._validate import show
 from ._env2d_config import Env2DConfig
 from ._env2d_core import STEP_KEYS, Env2DCore
+
+openmp_wait_defaults()  # as vector_env: numba's OpenMP workers sleep between the per-substep regions
 
 MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 
