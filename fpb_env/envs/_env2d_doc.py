@@ -22,6 +22,14 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
       multiplier ``c`` in ``friction_multiplier_range`` (one for every bearing and both
       directions: the friction circle's radius is ``c mu(|v|) N``).
 
+    Design, as a user of the 1-D envs would expect: the action map, the actuator lag, the
+    running peaks observed and the benchmark-style reward are the v1 envs' (``reward="benchmark",
+    observe_peaks=True, actuator_tau=0.02``), with every quantity observed in both directions
+    and the criterion taken on resultants. There is no dense reward and no rendering in this
+    first version. The criterion's displacement is the resultant bearing sliding (deck minus
+    pier top, ``BiaxialResult``'s ``DBR``: what the bearing's displacement capacity limits),
+    where the 1-D J3 takes the deck displacement at the bearing.
+
     ## Action Space
 
     ``Box(-1, 1, (n_act,), float32)``, n_act = 2 (3), mapped as the 1-D v1 env maps its level:

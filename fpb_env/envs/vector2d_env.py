@@ -115,6 +115,7 @@ class FPBBridge2DVectorEnv(VectorEnv):
         self.info_rows = np.zeros((len(STEP_KEYS), N))
         self._done = np.ones(N, dtype=bool)  # ended (or never started)
         self._autoreset = np.zeros(N, dtype=bool)
+        self._single_env = None
 
     @property
     def dt(self) -> float:
@@ -280,6 +281,13 @@ class FPBBridge2DVectorEnv(VectorEnv):
             return tuple(self._rngs)
         if name == "elapsed_steps":
             return tuple(self._k.tolist())
-        from .bridge2d_env import FPBBridge2DEnv
+        return (getattr(self.single_env, name),) * self.num_envs
 
-        return (getattr(FPBBridge2DEnv.from_core(self.core), name),) * self.num_envs
+    @property
+    def single_env(self):
+        """An ``FPBBridge2DEnv`` of the same configuration (built on first use; not stepped)."""
+        if self._single_env is None:
+            from .bridge2d_env import FPBBridge2DEnv
+
+            self._single_env = FPBBridge2DEnv.from_core(self.core)
+        return self._single_env
