@@ -136,10 +136,13 @@ class Env2DCore:
         end)."""
         cmd = 0.5 * (a + 1.0)
         d = self.decay
-        cap[:] = 1.0
-        for j in range(cap.shape[1]):
+        sub = cap.shape[1]
+        levels = np.empty((a.shape[0], sub, a.shape[1]))
+        for j in range(sub):
             level[:] = cmd + (level - cmd) * d if d > 0.0 else cmd
-            cap[:, j, self._ctrl_j] = self._lo_c + level[:, self._ctrl_a] * self._width_c
+            levels[:, j] = level
+        cap[:] = 1.0
+        cap[:, :, self._ctrl_j] = self._lo_c + levels[:, :, self._ctrl_a] * self._width_c
 
     def quantities(self, S: np.ndarray) -> np.ndarray:
         """Per row of packed states ``S`` (N, n_s), the peak quantities (``pk``'s layout)."""
