@@ -347,3 +347,48 @@ def test_fema_pairs_are_both_components_of_each_recording():
     for p in pairs:
         assert p.a.metadata["record_id"] == p.b.metadata["record_id"] and p.a.dt == p.b.dt
         assert (p.a.metadata["component"], p.b.metadata["component"]) == ("a", "b")
+
+
+class _Pair:
+    """A record pair as ``simulate_2d`` takes it (``components(theta)``, ``dt``, ``name``)."""
+
+    def __init__(self, p: RecordPair) -> None:
+        self.p, self.dt, self.name = p, p.a.dt, p.name
+
+    def components(self, incidence_deg):
+        t = np.arange(max(self.p.a.n_samples, self.p.b.n_samples)) * self.dt
+        ag = self.p.sample(t, incidence_deg)
+        return ag[:, 0].copy(), ag[:, 1].copy()
+
+
+def test_episode_is_simulate_2d_and_its_return_minus_the_criterion():
+    """A held policy (devices at 0.25 and 0.75, no lag) on a synthetic pair at 35 deg: the
+    episode peaks are ``simulate_2d``'s and the return is minus the criterion of three
+    ``simulate_2d`` runs (this one, devices at 0 and at 1), to round-off."""
+    from fpb_env.biaxial import simulate_2d
+
+    env = FPBBridge2DEnv(**SHORT, actuator_tau=0.0, displacement_capacity=math.inf, incidence_deg=35.0)
+    ret, info = episode(env, np.array([-0.5, 0.5], np.float32), seed=21)
+    core, m = env.core, env.model
+    n = env._ag.shape[0] - 1
+    motion = _Pair(env.ground_motion)
+
+    def run(cx, cy):
+        cap = np.ones(core.q)
+        cap[list(core.maps.devices)] = cx, cy
+        return simulate_2d(m, motion, env.sim_dt, incidence_deg=35.0, capacity=cap, duration=n * env.sim_dt)
+
+    r = run(0.25, 0.75)
+    np.testing.assert_allclose(r.ground_acceleration, env._ag, rtol=0, atol=1e-12)
+    pk = r.peaks()
+    for key in ("VPR1", "VPR2", "DBR1", "DBR2", "VP1_x", "VP2_y"):
+        assert info["peaks"][key] == pytest.approx(pk[key], rel=1e-9), key
+
+    def crit(res):
+        fd = np.hypot(res.x.device_force, res.y.device_force).max()
+        return res.pier_shear_resultant.max(), res.bearing_sliding_resultant.max(), fd
+
+    (vp, db, fd), iso, hinged = crit(r), crit(run(0.0, 0.0)), crit(run(1.0, 1.0))
+    score = (vp / iso[0] + db / iso[1] + fd / hinged[2]) / 3
+    assert ret == pytest.approx(-score, rel=1e-9)
+    assert info["peaks"]["FDR"] == pytest.approx(fd / 1e3, rel=1e-9)
