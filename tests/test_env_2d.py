@@ -156,6 +156,15 @@ def test_sb3_adapter_equals_dummy_vec_env():
                     assert x[k] == y[k], k
         ends += int(d1.sum())
     assert ends >= n
+    from fpb_env.envs.sb3_vec2d import make_sb3_vec_env2d
+
+    made = make_sb3_vec_env2d("fpb_env/FPBBridge2D-v0", 2, seed=7, ground_motions="synthetic", **SHORT)
+    fresh = DummyVecEnv([lambda: FPBBridge2DEnv(**SHORT) for _ in range(n)])
+    fresh.seed(7)
+    np.testing.assert_array_equal(made.reset(), fresh.reset())
+    assert made.venv.max_episode_steps == 100_000
+    with pytest.raises(ValueError, match="not an FPBBridge2DEnv id"):
+        make_sb3_vec_env2d("fpb_env/FPBBridge-v1")
 
 
 def episode(env, a, seed=0, options=None):

@@ -131,3 +131,20 @@ class FPBBridge2DSB3VecEnv(VecEnv):
     def get_images(self) -> Sequence[np.ndarray | None]:
         """None per sub-env: the env does not render."""
         return [None] * self.num_envs
+
+
+def make_sb3_vec_env2d(env_id: str = "fpb_env/FPBBridge2D-v0", n_envs: int = 1, seed: int | None = None,
+                       **overrides: Any) -> FPBBridge2DSB3VecEnv:  # fmt: skip
+    """An ``FPBBridge2DSB3VecEnv`` of a registered bidirectional id (its kwargs and
+    ``max_episode_steps``, as ``make_vec_env`` would), seeded as ``make_vec_env(id, n_envs, seed)``
+    seeds (sub-env ``i`` gets ``seed + i`` at the first ``reset()``); ``overrides`` replace the
+    id's kwargs (e.g. ``ground_motions="synthetic"``)."""
+    import fpb_env  # noqa: F401  (registers the ids)
+    from fpb_env.registration import ENV2D_ENTRY_POINT
+
+    spec = gym.spec(check.text("env_id", env_id).removeprefix("fpb_env:"))
+    if spec.entry_point != ENV2D_ENTRY_POINT:
+        raise ValueError(f"{show(env_id)} is not an FPBBridge2DEnv id (entry point {show(spec.entry_point)})")
+    env = FPBBridge2DSB3VecEnv(n_envs, max_episode_steps=spec.max_episode_steps, **{**spec.kwargs, **overrides})
+    env.seed(seed)
+    return env
