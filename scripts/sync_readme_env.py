@@ -167,7 +167,7 @@ def pages2d() -> dict[Path, str]:
             f"| observation space | `{observation}` |",
             f"| entry point | `{ENV2D_ENTRY_POINT}` |",
             f"| vector entry point | `{ENV2D_VECTOR_ENTRY_POINT}` (`gymnasium.make_vec(id, num_envs=N)`) |",
-            "| SB3 | `fpb_env.envs.sb3_vec2d.FPBBridge2DSB3VecEnv(n_envs, **kwargs)` |",
+            "| SB3 | `fpb_env.envs.sb3_vec2d.make_sb3_vec_env2d(id, n_envs, seed)` (`FPBBridge2DSB3VecEnv`) |",
             f"| max_episode_steps | {MAX_EPISODE_STEPS} (a safety cap; episodes end with the record) |", "",
             "A short episode (a 2 s synthetic pair and a 0.5 s tail instead of the FEMA pairs, random actions):", "",
             "```python", "import gymnasium as gym", "",
