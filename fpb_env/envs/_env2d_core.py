@@ -77,6 +77,9 @@ class Env2DCore:
         n0 = mp.P.shape[0]
         self._i_vpr, self._i_dbr, self._i_fdr = slice(n0, n0 + n_p), slice(n0 + n_p, n0 + n_p + nb), n0 + n_p + nb
         self._stuck_j = mp.index[mp.kind == STUCK]
+        #: where each kind of observation entry goes, and the linear rows' order
+        self._o_at = tuple(np.flatnonzero(mp.kind == k) for k in (LIN, STUCK, ACT, PEAK, LEVEL))
+        self._o_lin_rows = mp.index[self._o_at[0]]
         self.action_space = spaces.Box(-1.0, 1.0, shape=(self.n_act,), dtype=np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.n_obs,), dtype=np.float32)
         self.observation_labels = mp.labels
@@ -150,14 +153,21 @@ class Env2DCore:
         vx, vy = self._vp
         bx, by = self._db
         fx, fy = self._fd
-        return np.concatenate([np.abs(Y), np.sqrt(Y[:, vx] ** 2 + Y[:, vy] ** 2),
-                               np.sqrt(Y[:, bx] ** 2 + Y[:, by] ** 2),
-                               np.sqrt(Y[:, fx] ** 2 + Y[:, fy] ** 2)[:, None]], axis=1)  # fmt: skip
+        out = np.empty((S.shape[0], self.n_pk))
+        n0 = Y.shape[1]
+        np.abs(Y, out=out[:, :n0])
+        out[:, self._i_vpr] = np.sqrt(Y[:, vx] ** 2 + Y[:, vy] ** 2)
+        out[:, self._i_dbr] = np.sqrt(Y[:, bx] ** 2 + Y[:, by] ** 2)
+        out[:, self._i_fdr] = np.sqrt(Y[:, fx] ** 2 + Y[:, fy] ** 2)
+        return out
 
     def criterion_peaks(self, pk: np.ndarray) -> np.ndarray:
         """``M`` (N, 3): ``max_i VPR_i``, ``max_b DBR_b`` and ``FDR`` of running peaks ``pk``."""
-        return np.stack([pk[:, self._i_vpr].max(axis=1), pk[:, self._i_dbr].max(axis=1), pk[:, self._i_fdr]],
-                        axis=1)  # fmt: skip
+        out = np.empty((pk.shape[0], 3))
+        out[:, 0] = pk[:, self._i_vpr].max(axis=1)
+        out[:, 1] = pk[:, self._i_dbr].max(axis=1)
+        out[:, 2] = pk[:, self._i_fdr]
+        return out
 
     def finish(self, step_max: np.ndarray, pk: np.ndarray, inv: np.ndarray, k: np.ndarray,
                n_ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
@@ -181,17 +191,16 @@ class Env2DCore:
                 level: np.ndarray) -> np.ndarray:  # fmt: skip
         """The float32 observations (N, n_obs) of the packed states ``S`` (N, n_s) with the
         friction status ``status`` (N, q), the previous actions, the peaks and the levels."""
-        mp = self.maps
         val = np.empty((S.shape[0], self.n_obs))
-        lin = mp.kind == LIN
-        val[:, lin] = row_products(mp.L, S)[:, mp.index[lin]]
-        val[:, mp.kind == STUCK] = status[:, self._stuck_j] == 0
-        val[:, mp.kind == ACT] = a_prev
-        val[:, mp.kind == PEAK] = self.criterion_peaks(pk)
-        if self.config.actuator_tau > 0.0:  # the actuator's state (without a lag it is the action)
-            val[:, mp.kind == LEVEL] = level
+        lin, stuck, act, peak, lev = self._o_at
+        val[:, lin] = row_products(self.maps.L, S)[:, self._o_lin_rows]
+        val[:, stuck] = status[:, self._stuck_j] == 0
+        val[:, act] = a_prev
+        val[:, peak] = self.criterion_peaks(pk)
+        if lev.size:  # the actuator's state (without a lag it is the action)
+            val[:, lev] = level
         with np.errstate(over="ignore"):
-            return (val * mp.inv_scale).astype(np.float32)
+            return (val * self.maps.inv_scale).astype(np.float32)
 
     def initial_obs(self, ag0: np.ndarray) -> np.ndarray:
         """The observation (n_obs,) at rest at t = 0 with ground acceleration ``ag0`` (2,)."""
