@@ -418,3 +418,16 @@ def test_vector_env_equals_the_single_env_on_fema_pairs():
     for _ in range(60):
         a = rng.uniform(-1, 1, (n, 2)).astype(np.float32)
         assert_same(ref.step(a), vec.step(a))
+
+
+def test_bridge_argument_forms():
+    from fpb_env.biaxial import assemble_biaxial, biaxial_paper_bridge
+
+    default = FPBBridge2DEnv(**SHORT).model
+    assert default.x.spec.ground_load == default.y.spec.ground_load == "complete" and default.coupling == "circular"
+    env = FPBBridge2DEnv(**SHORT, bridge={"coupling": "uncoupled", "ground_load": "free"})
+    assert env.model.coupling == "uncoupled" and env.model.x.spec.ground_load == "free"
+    model = assemble_biaxial(biaxial_paper_bridge("device"))
+    assert FPBBridge2DEnv(**SHORT, bridge=model).model is model
+    with pytest.raises(ValueError, match="pier_hinges|pier_hinge"):
+        FPBBridge2DEnv(**SHORT, bridge={"pier_hinge": "non_ductile"})

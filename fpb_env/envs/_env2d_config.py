@@ -106,17 +106,17 @@ class Env2DConfig:
 def build_model2d(bridge: Any):
     """The ``BiaxialModel`` of ``bridge``: None (``biaxial_paper_bridge("device")``), a
     configuration name, a dict of ``biaxial_paper_bridge`` overrides (with an optional
-    ``"configuration"``), a ``BiaxialBridgeSpec`` or a ``BiaxialModel``. It must have a device at
-    the left abutment in both directions and friction pendulum bearings."""
+    ``"configuration"``), a ``BiaxialBridgeSpec`` or a ``BiaxialModel``. Names and dicts take
+    ``ground_load="complete"`` unless they say otherwise, as the 1-D envs' (with it a device at
+    level 1 is the hinged bridge). It must have a device at the left abutment in both directions
+    and friction pendulum bearings."""
     from ..biaxial import BiaxialBridgeSpec, BiaxialModel, assemble_biaxial, biaxial_paper_bridge
 
     try:
-        if bridge is None:
-            model = assemble_biaxial(biaxial_paper_bridge("device"))
-        elif isinstance(bridge, str):
-            model = assemble_biaxial(biaxial_paper_bridge(bridge))
+        if bridge is None or isinstance(bridge, str):
+            model = assemble_biaxial(biaxial_paper_bridge(bridge or "device", ground_load="complete"))
         elif isinstance(bridge, dict):
-            kw = dict(bridge)
+            kw = {"ground_load": "complete", **bridge}
             model = assemble_biaxial(biaxial_paper_bridge(kw.pop("configuration", "device"), **kw))
         elif isinstance(bridge, BiaxialBridgeSpec):
             model = assemble_biaxial(bridge)

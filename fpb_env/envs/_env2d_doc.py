@@ -7,7 +7,8 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
 
     The three-span bridge of Wang, Chung & Liao (1998) on friction pendulum bearings, in both
     horizontal directions: x longitudinal (along the deck, the 1-D envs' direction) and y
-    transverse, ``biaxial_paper_bridge("device")`` (``fpb_env.biaxial``). Each bearing is one
+    transverse, ``biaxial_paper_bridge("device", ground_load="complete")`` (``fpb_env.biaxial``;
+    the complete ground load as the 1-D envs', so that a device at level 1 is the hinged bridge). Each bearing is one
     coupled 2-D friction element (|F| <= mu N, a circle), stepped by the exact constant-step
     ``fpb_env.biaxial.Stepper2D``. A slip-force device joins the left deck end to the left
     abutment in each direction (capacity = level x ``device_capacity``, 2 W). Each episode
@@ -132,8 +133,9 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
     | ``render_mode`` | None | None only |
 
     (1) A ``BiaxialBridgeSpec``, a ``BiaxialModel``, a configuration name of
-    ``biaxial_paper_bridge`` or a dict of its overrides (with an optional ``"configuration"``);
-    None: ``biaxial_paper_bridge("device")``. It needs a device in both directions.
+    ``biaxial_paper_bridge`` or a dict of its overrides (with an optional ``"configuration"``,
+    e.g. ``{"coupling": "uncoupled"}``); names and dicts use ``ground_load="complete"`` unless
+    they say otherwise; None: ``"device"``. It needs a device in both directions.
     (2) ``"synthetic"``: two independent Clough-Penzien components (``synthetic.kanai_tajimi``,
     0.01 s samples) from one seed drawn from ``np_random`` (``info["record_seed"]``);
     ``"fema-farfield"`` / ``"fema-nearfield"``: the FEMA P695 pairs (components a and b of each
