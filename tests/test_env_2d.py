@@ -18,10 +18,10 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 import fpb_env  # noqa: F401  (registers the ids)
-from fpb_env.envs._env2d_motion import RecordPair
 from fpb_env.envs.bridge2d_env import FPBBridge2DEnv
 from fpb_env.envs.vector2d_env import FPBBridge2DVectorEnv
 from fpb_env.motion.ground_motion import GroundMotion
+from fpb_env.motion.pairs import GroundMotionPair
 from fpb_env.registration import ENV2D_IDS
 
 SHORT = {"synthetic_duration": 1.0, "tail_duration": 0.2}
@@ -59,12 +59,11 @@ def assert_same(a, b, path: str = "") -> None:
         assert type(a) is type(b) and a == b, (path, a, b)
 
 
-def pair(h1, h2, dt=0.01, name="p") -> RecordPair:
-    return RecordPair(name, GroundMotion(np.asarray(h1, float), dt, f"{name}a"),
-                      GroundMotion(np.asarray(h2, float), dt, f"{name}b"))  # fmt: skip
+def pair(h1, h2, dt=0.01, name="p") -> GroundMotionPair:
+    return GroundMotionPair(np.asarray(h1, float), np.asarray(h2, float), dt, name)
 
 
-def pulse_pair(h2_scale: float = 0.5, n: int = 151) -> RecordPair:
+def pulse_pair(h2_scale: float = 0.5, n: int = 151) -> GroundMotionPair:
     t = np.arange(n) * 0.01
     h1 = 3.0 * np.sin(2 * np.pi * t / 0.7) * np.exp(-t)
     return pair(h1, h2_scale * np.cos(2 * np.pi * t / 0.5) * np.exp(-t))
@@ -232,7 +231,7 @@ def test_incidence_angle_rotates_the_pair(theta):
     obs, info = env.reset(seed=0)
     assert info["incidence_deg"] == theta
     t = np.arange(env._ag.shape[0]) * env.sim_dt
-    h1 = p.a.sample(t)
+    h1 = p.component(0).sample(t)
     c, s = math.cos(math.radians(theta)), math.sin(math.radians(theta))
     np.testing.assert_allclose(env._ag[:, 0], h1 * c, atol=1e-12)
     np.testing.assert_allclose(env._ag[:, 1], h1 * s, atol=1e-12)
@@ -267,7 +266,7 @@ def test_draws_come_from_np_random():
     ({"ground_motions": "fema-everything"}, "ground_motions must be one of"),
     ({"ground_motions": [pair(np.ones(50), np.ones(50)), "x"]}, r"ground_motions\[1\]"),
     ({"ground_motions": (GroundMotion(np.ones(50), 0.01, "a"), GroundMotion(np.ones(50), 0.02, "b"))},
-     "different dt"),
+     "same dt"),
     ({"action": "devices+friction", "friction_multiplier_range": (0.5, 40.0)}, "friction_multiplier_range"),
     ({"bridge": "isolated"}, "bridge: .*device"),
     ({"bridge": 3}, "bridge must be"),
@@ -338,8 +337,10 @@ def test_friction_multiplier_drives_both_directions_of_every_bearing():
 
 def test_pairs_missing_a_component_or_with_a_vertical_are_refused():
     gm = GroundMotion(np.ones(50), 0.01, "a")
-    with pytest.raises(TypeError, match="component h2"):
+    with pytest.raises(ValueError, match=r"ground_motions: b \(horizontal component h2\) is missing"):
         FPBBridge2DEnv(**SHORT, ground_motions=(gm, None))
+    with pytest.raises(ValueError, match="ground_motions: .*length"):
+        FPBBridge2DEnv(**SHORT, ground_motions=(gm, GroundMotion(np.ones(60), 0.01, "b")))
     with pytest.raises(ValueError, match="vertical"):
         FPBBridge2DEnv(**SHORT, ground_motions=(gm, GroundMotion(np.ones(50), 0.01, "b", vertical=np.ones(50))))
     with pytest.raises(ValueError, match="shorter than one control step"):
@@ -354,20 +355,8 @@ def test_fema_pairs_are_both_components_of_each_recording():
     pairs = fema_pairs("farfield")
     assert len(pairs) == 22 and len({p.name for p in pairs}) == 22
     for p in pairs:
-        assert p.a.metadata["record_id"] == p.b.metadata["record_id"] and p.a.dt == p.b.dt
-        assert (p.a.metadata["component"], p.b.metadata["component"]) == ("a", "b")
-
-
-class _Pair:
-    """A record pair as ``simulate_2d`` takes it (``components(theta)``, ``dt``, ``name``)."""
-
-    def __init__(self, p: RecordPair) -> None:
-        self.p, self.dt, self.name = p, p.a.dt, p.name
-
-    def components(self, incidence_deg):
-        t = np.arange(max(self.p.a.n_samples, self.p.b.n_samples)) * self.dt
-        ag = self.p.sample(t, incidence_deg)
-        return ag[:, 0].copy(), ag[:, 1].copy()
+        assert isinstance(p, GroundMotionPair) and p.name.startswith("p695_farfield_")
+        assert [c[-1] for c in p.metadata["components"]] == ["a", "b"]
 
 
 def test_episode_is_simulate_2d_and_its_return_minus_the_criterion():
@@ -380,7 +369,7 @@ def test_episode_is_simulate_2d_and_its_return_minus_the_criterion():
     ret, info = episode(env, np.array([-0.5, 0.5], np.float32), seed=21)
     core, m = env.core, env.model
     n = env._ag.shape[0] - 1
-    motion = _Pair(env.ground_motion)
+    motion = env.ground_motion
 
     def run(cx, cy):
         cap = np.ones(core.q)

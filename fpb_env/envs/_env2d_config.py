@@ -22,9 +22,10 @@ import numpy as np
 
 from ..model import _validate as check
 from ..model._validate import show
+from ..motion.pairs import GroundMotionPair
 from ..units import STANDARD_GRAVITY
 from ._config import PIER_DISP_SCALE, PIER_VEL_SCALE, SLIDING_SCALE, VELOCITY_SCALE
-from ._env2d_motion import RecordPair, build_pairs
+from ._env2d_motion import build_pairs
 
 ACTIONS = ("devices", "devices+friction")
 #: observation entry kinds besides the linear rows
@@ -50,7 +51,7 @@ class Env2DConfig:
     displacement_capacity: float  # [m]
     termination_penalty: float
     model: Any  # BiaxialModel
-    pairs: tuple[RecordPair, ...] | None  # None: the synthetic generator
+    pairs: tuple[GroundMotionPair, ...] | None  # None: the synthetic generator
     weight: float  # total bearing normal load W [N]
 
     @classmethod

@@ -105,7 +105,7 @@ class Env2DCore:
                                       c.synthetic_site, c.incidence_deg)  # fmt: skip
         check_pair_length(pair, c.control_dt, "the episode's ground motion")
         n_ctrl = episode_steps(pair.duration, c.tail_duration, c.control_dt)
-        ag = pair.sample(np.arange(n_ctrl * c.substeps + 1) * c.dt, theta)
+        ag = np.ascontiguousarray(pair.sample(np.arange(n_ctrl * c.substeps + 1) * c.dt, theta))
         return Draw(pair, seed, theta, ag, n_ctrl)
 
     def reset_info(self, d: Draw) -> dict[str, Any]:

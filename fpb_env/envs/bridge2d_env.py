@@ -88,7 +88,7 @@ class FPBBridge2DEnv(gym.Env):  # noqa: D101  (the page is _env2d_doc.ENV2D_DOC)
         self._inv = np.zeros((1, 3))
         self._ag = np.zeros((1, 2))
         self._k, self._n_ctrl, self._done = 0, 0, True
-        self.ground_motion = None  # the episode's (scaled) RecordPair
+        self.ground_motion = None  # the episode's (scaled) GroundMotionPair
         self.incidence_deg: float | None = None
 
     @property
