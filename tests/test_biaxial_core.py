@@ -128,6 +128,32 @@ def test_the_batch_and_the_single_stepper_agree_bit_for_bit(kobe):
         assert np.allclose(zy[-1], batch.zy[i], rtol=1e-12, atol=1e-15)
 
 
+def test_the_parallel_batch_agrees_with_the_serial_one():
+    b = biaxial_paper_bridge("isolated")
+    n, m = 33, 60
+    rng = np.random.default_rng(1)
+    ag = np.ascontiguousarray(rng.normal(0.0, 4.0, (n, m, 2)))
+    par, ser = BatchStepper2D(b, DT, n), BatchStepper2D(b, DT, 1)
+    assert par.parallel and not ser.parallel
+    par.advance(ag)
+    for i in (0, 17, 32):
+        ser.reset()
+        ser.advance(ag[i : i + 1])
+        assert np.array_equal(ser.z[0], par.z[i]) and np.array_equal(ser.f[0], par.f[i])
+
+
+def test_a_stepper_pickles_and_goes_on_identically(kobe):
+    import pickle
+
+    s = Stepper2D(biaxial_paper_bridge("device"), DT, max_block=50)
+    ag = np.ascontiguousarray(np.column_stack([kobe.acceleration[:100], kobe.acceleration[100:200]]))
+    s.advance(ag[:50])
+    t = pickle.loads(pickle.dumps(s))
+    s.advance(ag[50:])
+    t.advance(ag[50:])
+    assert np.array_equal(s.Z[:50], t.Z[:50]) and np.array_equal(s.F[:50], t.F[:50])
+
+
 def test_bad_input_is_refused_by_name(kobe):
     b = biaxial_paper_bridge("isolated")
     with pytest.raises(ValueError, match="incidence_deg"):

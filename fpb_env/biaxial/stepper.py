@@ -15,7 +15,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._compiled.biaxial_kernel import CHUNK_STRIDE, StepModel2D, history_2d, run_batch_2d, run_steps_2d, work_2d
+from .._compiled.biaxial_kernel import (
+    CHUNK_STRIDE,
+    StepModel2D,
+    _chunk_2d,
+    history_2d,
+    run_batch_2d,
+    run_steps_2d,
+    work_2d,
+)
 from .._compiled.layout import FULL, MODAL, STATE_LIMIT, entry_point, plain
 from .._threads import single_blas
 from ..model import _validate as check
@@ -23,6 +31,8 @@ from ..model._validate import show as _show
 from ..sim.simulator import Stepper, _stick_gain
 
 _F8 = np.dtype(np.float64)
+#: BatchStepper2D steps fewer bridges serially (the vector env's PARALLEL_MIN_ENVS, measured in 1-D)
+PARALLEL_MIN = 32
 
 
 def as_biaxial_model(bridge):
@@ -163,9 +173,23 @@ class Stepper2D:
         self.n_friction = lay.q
         self._alloc(check.integer("max_block", max_block, low=1))
         self.reset()
+        self._fast_kernel()
+
+    def _fast_kernel(self) -> None:
+        """``run_steps_2d``'s entry point for this stepper's argument types (``layout.entry_point``)."""
+        lay = self.layout
         self._run = entry_point(run_steps_2d, lay.plain, self._z, self._f, self._w, self._status, self._v,
                                 self._lam, np.zeros((1, 2)), np.ones((1, lay.q)), plain(self._hist),
                                 plain(self._work))  # fmt: skip
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state.pop("_run", None)  # a compiled entry point: made again on unpickling
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._fast_kernel()
 
     def _alloc(self, m: int) -> None:
         lay = self.layout
@@ -243,7 +267,10 @@ class BatchStepper2D:
         self.n_friction = lay.q
         import numba
 
-        self._chunks = max(1, min(nb, numba.get_num_threads()))
+        # fewer bridges than PARALLEL_MIN step on one thread without the parallel launch (its
+        # start-up costs milliseconds per call on a loaded machine; the same compiled step)
+        self.parallel = nb >= PARALLEL_MIN
+        self._chunks = max(1, min(nb, numba.get_num_threads())) if self.parallel else 1
         rows = (self._chunks - 1) * CHUNK_STRIDE + 1
         self._rows = rows
         self._work = work_2d(lay.q, 2 * lay.n, rows)
@@ -276,8 +303,11 @@ class BatchStepper2D:
         m = a.shape[1]
         if self._hist.Z.shape[1] < m:
             self._hist = history_2d(m, 2 * self.layout.n, self.layout.q, self._rows)
-        bad = run_batch_2d(self.layout.plain, self.z, self.f, self.w_prev, self.status, self.v, self.lam, a, c,
-                           self.iters, self._chunks, plain(self._hist), plain(self._work))  # fmt: skip
+        args = (self.layout.plain, self.z, self.f, self.w_prev, self.status, self.v, self.lam, a, c, self.iters)
+        if self.parallel:
+            bad = run_batch_2d(*args, self._chunks, plain(self._hist), plain(self._work))
+        else:
+            bad = _chunk_2d(0, self.n_bridges, 0, *args, plain(self._hist), plain(self._work))
         self.step_count += m
         if bad:
             which = np.flatnonzero(np.isnan(self.w_prev[:, 0]))
