@@ -63,15 +63,22 @@ Stiffness near rest
 -------------------
 A sliding pair's direction obeys ``psi' = -|b| sin(psi) / |v|``: it relaxes at the rate
 ``|b| / |v|``, which is unbounded as the pair starts from rest (after a breakaway the net force
-exceeds the capacity by only the event margin) or comes to rest. An explicit method must then
-take steps below ``|v| / |b|`` or it amplifies rounding in the direction. So a sliding pair is
-*slow* while ``|v| < v_fast = 0.1 lambda_max(B_p^T M^-1 B_p) cap_p(0) h`` (h = ``max_step``; the
-speed at which that rate is 10 / h), and a segment with a slow pair is integrated with the stiff
-``stiff_method`` (Radau: L-stable, and its dense output passes through the step ends, which the
-event location needs; LSODA's does not); other segments use ``method``. Switch events
-(``|v| = v_fast`` going up in a stiff segment, ``v_fast / 2`` going down in an explicit one; a
-restart classifies at ``0.75 v_fast``) end a segment when a pair changes regime; nothing changes
-physically.
+exceeds the capacity by only the event margin; with a velocity-strengthening law it then creeps)
+or comes to rest. An explicit method must take steps below ``|v| / |b|`` there, or it amplifies
+rounding in the direction; an implicit one cannot step onto the singular point v = 0 either. So a
+sliding pair is *slow* while ``|v| < v_fast = 0.1 lambda_max(B_p^T M^-1 B_p) cap_p(0) h``
+(h = ``max_step``: the speed at which that rate is 10 / h). A segment with a slow pair is
+integrated with ``stiff_method`` (Radau: L-stable, and its dense output passes through the step
+ends, which the event location needs; LSODA's does not), other segments with ``method``. A slow
+pair has no cone event; its direction is ``u = v / sqrt(|v|^2 + v_reg^2)`` (smooth, so the implicit
+method sees a smooth Jacobian), and it is a stop when its speed falls to
+``v_small = v_small_rel v_fast`` (then resolved as any stop: projected to rest, stuck or released).
+These are the reference's only approximations beyond the solver tolerances: a velocity jump of
+at most ``v_small`` at a 2-D stop (1e-6 v_fast, about 1e-8 m/s for the cases in the tests), and a
+force direction that differs from ``v / |v|`` only while ``|v|`` is within a few ``v_reg``
+(``1e-3 v_small``). Switch events (``|v| = v_fast`` going up in a stiff segment, ``v_fast / 2``
+going down in an explicit one; a restart classifies at ``0.75 v_fast``) end a segment when a pair
+changes regime; nothing changes physically.
 
 Events
 ------
@@ -129,6 +136,7 @@ def simulate_biaxial(
     pendulum=None, agz=None, gravity=9.80665, vertical_elements=None,
     q0=None, v0=None, t_eval=None, rtol=1e-10, atol=1e-12, max_step=None, method="DOP853",
     t_breaks=None, v_tol=1e-10, v_stop_rel=1e-8, force_tol=1e-9, max_events=1_000_000, stiff_method="Radau",
+    v_small_rel=1e-6,
 ) -> dict:  # fmt: skip
     """Event-driven solution of ``M q'' + C q' + (K + s K_p) q = B f + E ag(t)`` with 2-D friction.
 
@@ -163,6 +171,9 @@ def simulate_biaxial(
         union of the callables' ``t_breaks``.
     v_stop_rel : float
         Relative speed below which a fired pair is a stop (see the module notes).
+    v_small_rel : float
+        A slow pair whose speed falls to ``v_small = v_small_rel v_fast`` is a stop (see
+        "Stiffness near rest").
     stiff_method : str
         ``solve_ivp`` method of the segments in which a pair slides slowly (see "Stiffness near
         rest"; "LSODA", "Radau" or "BDF").
@@ -248,6 +259,8 @@ def simulate_biaxial(
         if el.size == 2:
             lam = float(np.linalg.eigvalsh(B[:, el].T @ model.MiB[:, el])[-1])
             model.v_fast[e] = 0.1 * lam * model.cap0(0.0)[e] * h_ref
+            model.v_small[e] = v_small_rel * model.v_fast[e]
+            model.v_reg[e] = 1e-3 * model.v_small[e]
     ne = model.ne
     y = np.zeros(2 * n)
     if q0 is not None:
@@ -313,13 +326,17 @@ def simulate_biaxial(
             Y = sol.sol(t_eval[idx]) if te > t else np.repeat(y[:, None], idx.size, axis=1)
             sample(seg, idx, Y)
         fired = np.zeros(ne, dtype=bool)
+        at_floor = np.zeros(ne, dtype=bool)
         if sol.status == 1:
-            for ev_i, e in enumerate(seg.event_elem):
+            for ev_i, (e, kind) in enumerate(seg.owner):
                 te_j = sol.t_events[ev_i]
-                if te_j.size and abs(te_j[-1] - te) <= 4.0 * np.finfo(float).eps * max(1.0, te):
+                if kind != "switch" and te_j.size and abs(te_j[-1] - te) <= 4.0 * np.finfo(float).eps * max(1.0, te):
                     fired[e] = True
+                    at_floor[e] |= kind == "stop"
         # consistency: every sliding element still inside its cone (else a missed event)
         for e in seg.L:
+            if e in seg.slow:
+                continue
             v = vel(e, ye)
             g = float(v @ anchor[e]) - (0.5 * float(np.sqrt(v @ v)) if v.size == 2 else 0.0)
             vs = np.abs(B.T @ ye[n:]).max()
@@ -329,7 +346,12 @@ def simulate_biaxial(
         if last:
             break
         if sol.status == 0 or not fired.any():
-            # a break of ag, or a pair changed speed regime: same status, continue
+            # a break of ag, or a pair changed speed regime: same status, a fresh anchor
+            for e in seg.L:
+                v = vel(e, ye)
+                nv = float(np.sqrt(v @ v))
+                if v.size == 2 and nv > 0 and (anchor[e] is None or float(v @ anchor[e]) < 0.9 * nv):
+                    anchor[e] = v / nv
             stall = stall + 1 if te <= t else 0
             if stall > stall_limit:
                 raise RuntimeError(f"event loop without progress at t = {te}")
@@ -347,7 +369,7 @@ def simulate_biaxial(
             if stuck[e] or nv <= v_tol:
                 zero[e] = True
             elif fired[e]:
-                if v.size == 1 or nv <= max(v_tol, v_stop_rel * float(vpeak[model.elements[e]].max())):
+                if v.size == 1 or at_floor[e] or nv <= max(v_tol, v_stop_rel * float(vpeak[model.elements[e]].max())):
                     zero[e] = True
                 else:
                     new_anchor[e] = v / nv

@@ -42,6 +42,8 @@ class _Model2D:
         self.force_tol = force_tol
         self.v_eps = v_eps
         self.v_fast = np.zeros(self.ne)  # set by the driver: the pairs' slow/fast speed threshold [m/s]
+        self.v_small = np.zeros(self.ne)  # set by the driver: a slow pair's stop speed [m/s]
+        self.v_reg = np.zeros(self.ne)  # set by the driver: a slow pair's regularisation speed [m/s]
         self.fscale = np.where(self.W * self.mu_min > 0, self.W * self.mu_min, 1.0)
 
     def ag(self, t) -> np.ndarray:
@@ -64,15 +66,18 @@ class _Model2D:
         return self.MiE @ self.ag(t) - self.MiKC @ y - self.s_of(t) * (self.MiKv @ y[:n])
 
 
-def _slide_force(v, d0, W, mu_max, dmu, a, nf, v_eps) -> np.ndarray:
+def _slide_force(v, d0, W, mu_max, dmu, a, nf, v_eps, reg=0.0) -> np.ndarray:
     """Friction force of a sliding element with velocity ``v`` (its columns) and anchor ``d0``.
 
     ``sigma = sign(v . d0) |v|`` and ``u = v / sigma``: in a segment (where ``v . d0 > |v| / 2``)
     this is ``|v|`` and the velocity direction; past a stop inside a solver step it is the smooth
     continuation through v = 0 (the force keeps its direction), as the fixed sign of the 1-D
     reference. At ``|v| <= v_eps`` (a start from rest) the direction is the anchor's.
+    With ``reg > 0`` (a slow pair, see "Stiffness near rest") ``u = v / sqrt(|v|^2 + reg^2)``.
     """
     nv = float(np.sqrt(v @ v))
+    if reg > 0.0:
+        return -nf * W * (mu_max - dmu * np.exp(-a * nv)) * v / np.sqrt(nv * nv + reg * reg)
     if nv <= v_eps:
         u, sigma = d0, 0.0
     else:
@@ -92,15 +97,27 @@ def _positions(model: _Model2D, elems) -> tuple[np.ndarray, dict]:
     return cols, pos
 
 
-def _sliding_forces(model: _Model2D, t, v, elems, pos, anchor) -> np.ndarray:
+def _sliding_forces(model: _Model2D, t, v, elems, pos, anchor, slow=()) -> np.ndarray:
     """Forces on the columns of the sliding elements ``elems`` given their velocities ``v``."""
     nf = model.nfac(t)
     f = np.empty(v.size)
     for e in elems:
         sl = pos[e]
         f[sl] = _slide_force(v[sl], anchor[e], model.W[e], model.mu_max[e], model.dmu[e], model.a[e], nf[e],
-                             model.v_eps)  # fmt: skip
+                             model.v_eps, model.v_reg[e] if e in slow else 0.0)  # fmt: skip
     return f
+
+
+def _slow_pairs(model: _Model2D, y, elems) -> list:
+    """The pairs among the sliding ``elems`` in the slow regime at the state ``y``."""
+    n = model.n
+    out = []
+    for e in elems:
+        if model.elements[e].size == 2:
+            v = model.B[:, model.elements[e]].T @ y[n:]
+            if float(np.sqrt(v @ v)) < 0.75 * model.v_fast[e]:  # between the two switch levels
+                out.append(e)
+    return out
 
 
 class _Segment2D:
@@ -132,23 +149,25 @@ class _Segment2D:
         self.Pe, self.PKC, self.PKv, self.PBL = P @ mdl.MiE, P @ mdl.MiKC, P @ mdl.MiKv, P @ MiB_L
         self._key = None
         self._fS = None
-        self.event_elem = [e for e in range(mdl.ne) if mdl.active[e]]
-        self.events = [self._make_event(e) for e in self.event_elem]
         # speed regime of each sliding pair (see "Stiffness near rest"): a slow one makes the
-        # segment stiff; a switch event ends the segment when a pair changes regime
-        self.slow = []
-        if y is not None:
-            for e in self.L:
-                if mdl.elements[e].size == 2:
-                    v = mdl.B[:, mdl.elements[e]].T @ y[n:]
-                    slow = float(np.sqrt(v @ v)) < 0.75 * mdl.v_fast[e]  # between the two switch levels
-                    if slow:
-                        self.slow.append(e)
-                    self.events.append(self._make_switch(e, slow))
+        # segment stiff and has no cone event; a switch event ends the segment when a pair changes
+        # regime, and a slow pair whose speed falls to v_small is a stop
+        self.slow = [] if y is None else _slow_pairs(mdl, y, self.L)
+        self.event_elem = [e for e in range(mdl.ne) if mdl.active[e] and e not in self.slow]
+        self.events = [self._make_event(e) for e in self.event_elem]
+        self.owner = [(e, "main") for e in self.event_elem]  # (element, kind) of each event
+        for e in self.L:
+            if mdl.elements[e].size == 2 and y is not None:
+                slow = e in self.slow
+                self.events.append(self._make_switch(e, slow, mdl.v_fast[e] * (1.0 if slow else 0.5)))
+                self.owner.append((e, "switch"))
+                if slow:
+                    self.events.append(self._make_switch(e, False, mdl.v_small[e]))
+                    self.owner.append((e, "stop"))
         self.stiff = bool(self.slow)
 
     def _fL(self, t, yv) -> np.ndarray:
-        return _sliding_forces(self.model, t, self.BL_T @ yv, self.L, self.posL, self.anchor)
+        return _sliding_forces(self.model, t, self.BL_T @ yv, self.L, self.posL, self.anchor, self.slow)
 
     def rhs(self, t, y):
         n = self.n
@@ -214,17 +233,16 @@ class _Segment2D:
         event.direction = -1.0
         return event
 
-    def _make_switch(self, e, slow: bool):
+    def _make_switch(self, e, up: bool, level: float):
         BT = self.model.B[:, self.model.elements[e]].T.copy()
         n = self.n
-        level = self.model.v_fast[e] * (1.0 if slow else 0.5)
 
         def switch(t, y):
             v = BT @ y[n:]
             return float(np.sqrt(v @ v)) - level
 
         switch.terminal = True
-        switch.direction = 1.0 if slow else -1.0
+        switch.direction = 1.0 if up else -1.0
         return switch
 
 
@@ -291,7 +309,9 @@ def _resolve2d(model: _Model2D, t, y, stuck, anchor, zero, pref):
     cO, posO = _positions(model, others)
     qdd0 = model.qdd0(t, y)
     if others:
-        qdd0 = qdd0 + model.MiB[:, cO] @ _sliding_forces(model, t, model.B[:, cO].T @ y[n:], others, posO, anchor)
+        vO = model.B[:, cO].T @ y[n:]
+        slow = _slow_pairs(model, y, others)
+        qdd0 = qdd0 + model.MiB[:, cO] @ _sliding_forces(model, t, vO, others, posO, anchor, slow)
     b = BZ.T @ qdd0
     c = model.cap0(t)[Z]
     _, posZ = _positions(model, Z)
