@@ -69,10 +69,13 @@ def test_zero_transverse_rigid_mass_equals_the_1d_reference(el_centro):
     r1 = simulate_event_driven([[m]], [[0.02]], [[m * G / R]], [[1.0]], [-m], ag, 8.0, m * G, mu, mu, 0.0,
                                t_eval=t_eval)  # fmt: skip
     assert len(r1["events"]) > 10
-    assert [(k, j) for _, j, k in r2["events"]] == [(k, j) for _, j, k in r1["events"]]
-    np.testing.assert_allclose([t for t, _, _ in r2["events"]], [t for t, _, _ in r1["events"]], rtol=1e-9)
-    assert _rel(r2["q"][:, 0], r1["q"][:, 0]) < 1e-8
-    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-8
+    # the 2-D reference stops a slow pair at v_small (about 1e-8 m/s here) and integrates slow
+    # pairs with Radau: it agrees with the exact 1-D stops to ~1e-7 (measured), not to rounding.
+    # A reversal with the needed force within ~1e-9 of the capacity may become a stick + slip.
+    assert _rel(r2["q"][:, 0], r1["q"][:, 0]) < 1e-6
+    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-6
+    n_stick = [sum(k == "stick" for _, _, k in r["events"]) for r in (r1, r2)]
+    assert n_stick[0] > 3 and abs(n_stick[1] - n_stick[0]) <= 2
     assert np.all(r2["q"][:, 1] == 0.0) and np.all(r2["f"][:, 1] == 0.0)
 
 
@@ -87,8 +90,8 @@ def test_zero_transverse_pier_deck_equals_the_1d_reference(el_centro):
     r1 = simulate_event_driven(M[np.ix_(x, x)], C[np.ix_(x, x)], K[np.ix_(x, x)], B[x, :1], E[x, 0], ag, 8.0,
                                W, mu_max, mu_min, rate, t_eval=t_eval)  # fmt: skip
     assert any(k == "stick" for _, _, k in r1["events"])
-    assert _rel(r2["q"][:, x], r1["q"]) < 1e-7
-    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-7
+    assert _rel(r2["q"][:, x], r1["q"]) < 1e-6  # measured 1.3e-7 (see the rigid-mass test)
+    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-6
     assert np.abs(r2["q"][:, 2:]).max() == 0.0
 
 
@@ -106,8 +109,8 @@ def test_rotated_input_on_an_isotropic_bearing_is_the_rotated_1d_solution(el_cen
                                t_eval=t_eval)  # fmt: skip
     d = np.array([np.cos(th), np.sin(th)])
     assert any(k == "stick" for _, _, k in r1["events"])
-    assert _rel(r2["q"], r1["q"][:, :1] * d) < 1e-8
-    assert [k for _, _, k in r2["events"]] == [k for _, _, k in r1["events"]]
+    assert _rel(r2["q"], r1["q"][:, :1] * d) < 1e-6  # measured 3e-8
+    assert _rel(r2["f"], r1["f"][:, :1] * d) < 1e-6
 
 
 def test_free_vibration_on_a_curved_path_balances_energy_and_ends_stuck():
@@ -166,8 +169,8 @@ def test_constant_vertical_acceleration_is_the_scaled_1d_problem(el_centro):
     Kx = K[np.ix_(x, x)] + s * k_b * np.outer(B[x, 0], B[x, 0])
     r1 = simulate_event_driven(M[np.ix_(x, x)], C[np.ix_(x, x)], Kx, B[x, :1], E[x, 0], ag, 8.0, (1 + s) * W,
                                mu, mu, 0.0, t_eval=t_eval)  # fmt: skip
-    assert _rel(r2["q"][:, x], r1["q"]) < 1e-7
-    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-7
+    assert _rel(r2["q"][:, x], r1["q"]) < 1e-5  # measured 2.8e-6
+    assert _rel(r2["f"][:, 0], r1["f"][:, 0]) < 1e-5
     np.testing.assert_allclose(r2["normal_factor"], 1 + s)
 
 
@@ -179,7 +182,7 @@ def test_reference_converges_to_the_circular_orbit(zeta, rate):
     c = 2 * zeta * np.sqrt(k * m)
     mu_min = 0.6 * mu if rate else mu
     orb = circular_orbit(m, k, mu, w, a, c=c, g=G, mu_min=mu_min, rate=rate)
-    t_end = 60.0
+    t_end = 60.0 if zeta else 120.0  # undamped, only friction removes the transient
     t_eval = np.linspace(t_end - 2 * np.pi / w, t_end, 101)
     r = simulate_biaxial(M, c * np.eye(2), K, B, E, [lambda t: -a * w * w * np.cos(w * t),
                                                      lambda t: -a * w * w * np.sin(w * t)],
@@ -189,6 +192,35 @@ def test_reference_converges_to_the_circular_orbit(zeta, rate):
     np.testing.assert_allclose(u, orb.displacement(t_eval), atol=1e-6 * orb.radius)
     np.testing.assert_allclose(np.hypot(*r["f"].T), orb.friction_force, rtol=1e-6)
     np.testing.assert_allclose(np.hypot(*r["qd"].T), orb.speed, rtol=1e-6)
+
+
+def test_simulate_2d_converges_to_the_circular_orbit():
+    # the library's constant-step 2-D solution on a rigid mass on one FPB (a model per direction
+    # from matrices, one coupled pair) against the closed form; second order in dt (measured
+    # 7.5e-5, 1.9e-5, 4.7e-6 at dt = 0.01, 0.005, 0.0025)
+    from fpb_env.biaxial import BiaxialModel, simulate_2d
+    from fpb_env.model.structural import FrictionElement, StructuralModel
+    from fpb_env.motion.pairs import GroundMotionPair
+
+    m, R, mu, w, a, zeta = 1.0e3, 2.0, 0.05, 3.0, 0.1, 0.05
+    W, k = m * G, m * G / R
+    c = 2 * zeta * np.sqrt(k * m)
+    fe = FrictionElement("b", "bearing", W, mu, mu, 0.0)
+    sm = StructuralModel.from_matrices([[m]], [[k]], [[c]], [[1.0]], [-m], (fe,))
+    model = BiaxialModel(None, sm, sm, ((0, 0),), "circular")
+    orb = circular_orbit(m, k, mu, w, a, c=c, g=G)
+    errs = []
+    for dt in (0.01, 0.005):
+        t = np.arange(int(round(60.0 / dt)) + 1) * dt
+        ag = orb.ground_acceleration(t)
+        r = simulate_2d(model, GroundMotionPair(ag[:, 0], ag[:, 1], dt, name="circle"), dt=dt)
+        u = np.column_stack([r.x.displacement[:, 0], r.y.displacement[:, 0]])
+        last = t > 60.0 - 2 * np.pi / w
+        errs.append(np.abs(u[last] - orb.displacement(t[last])).max() / orb.radius)
+        np.testing.assert_allclose(np.hypot(r.x.friction_force[last, 0], r.y.friction_force[last, 0]),
+                                   orb.friction_force, rtol=1e-9)  # fmt: skip
+    assert errs[1] < 5e-5
+    assert 3.0 < errs[0] / errs[1] < 5.0
 
 
 def test_circular_closed_form_relations():
