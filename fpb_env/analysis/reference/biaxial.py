@@ -79,8 +79,8 @@ slow pair's force shortened by ``(v_reg / |v|)^2 / 2`` (``v_reg = 1e-3 v_small``
 in the creep of a velocity-strengthening law just after a breakaway (``|v| ~ 1e-10`` m/s, where
 it reaches ~1e-4 of the force; displacements stay within ~1e-7 of the exact 1-D stops). A smaller
 ``v_reg`` makes the Radau Newton iteration fail. Switch events (``|v| = v_fast`` going up in a
-stiff segment, ``v_fast / 2`` going down in an explicit one; a restart classifies at ``0.75 v_fast``) end a segment when a pair
-changes regime; nothing changes physically.
+stiff segment, ``v_fast / 2`` going down in an explicit one; a restart classifies at
+``0.75 v_fast``) end a segment when a pair changes regime; nothing changes physically.
 
 Events
 ------
