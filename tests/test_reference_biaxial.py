@@ -275,3 +275,19 @@ def test_biaxial_reference_refusals():
         simulate_biaxial(**(base | dict(ag=_zero)), pairs=[(0, 1)])
     with pytest.raises(ValueError, match="uplift"):
         simulate_biaxial(**base, pairs=[(0, 1)], agz=lambda t: -1.2 * 9.80665)
+
+
+def test_convergence_script_refuses_bad_arguments(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "biaxial_convergence.py"
+    spec = importlib.util.spec_from_file_location("biaxial_convergence", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "c.json"
+    assert mod.main(["--out", str(out), "--duration", "1"]) == 2
+    assert "error: --duration must be in [2, 40] s, got 1.0" in capsys.readouterr().err
+    assert mod.main(["--out", str(out), "--cases", "bridge"]) == 2
+    assert "error: --cases must name rigid and/or pier_deck" in capsys.readouterr().err
+    assert not out.exists()
