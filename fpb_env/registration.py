@@ -33,6 +33,11 @@ V1_ENV_KWARGS: dict[str, dict[str, Any]] = {
     "fpb_env/FPBBridgeCombined-v1": {"control": "both", **V1_KWARGS},
 }
 V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
+#: the control suite's task ids (``fpb_env.benchmark.tasks``): their own entry points, no native
+#: vector env (``fpb_env.envs.recentre``)
+TASK_ENVS: dict[str, tuple[str, dict[str, Any]]] = {
+    "fpb_env/FPBBridgeRecentre-v0": ("fpb_env.envs.recentre:FPBBridgeRecentreEnv", {"control": "friction", **V1_KWARGS}),
+}
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 
 
@@ -46,6 +51,9 @@ def register_envs() -> None:
     """
     _register(ENV_KWARGS)
     _register(V1_ENV_KWARGS)
+    for env_id, (entry, kwargs) in TASK_ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry, max_episode_steps=MAX_EPISODE_STEPS, kwargs=dict(kwargs))
 
 
 def register_v1_envs() -> None:

@@ -1,0 +1,113 @@
+"""The control suite's tasks: an env id, its criterion and its record split, one entry each.
+
+A :class:`Task` names what a controller is judged on: the env id it runs on, the per-record
+criterion (``score(row, ref)`` of the raw criteria ``row`` against the record's references
+``ref``, as :func:`~fpb_env.benchmark.criterion.record_score`), and the names of the record sets
+of its training, validation and test splits (the application layer, ``agents.headroom``, loads
+them). Under every task's env id the float64 episode return is minus the task's score.
+
+Tasks (:data:`TASKS`):
+
+* ``fpb_env/FPBBridge-v1`` -- the abutment device, the v1 criterion
+  ``(J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged) / 3``. Issue 11 measured no causal room on it.
+* ``fpb_env/FPBBridgeRecentre-v0`` -- re-centring with bearing friction: the semi-active bearing
+  friction of ``FPBBridgeFriction-v1`` (the same dynamics, observation and actuator lag), whose
+  criterion adds the residual bearing displacement to v1's terms, with v1's weight 1/3:
+
+      score = (J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged + D_r / D_r,lim) / 3
+
+  ``D_r`` the residual bearing displacement (max over the bearings of the sliding |DB - DP| at
+  the window's end, record + 5 s tail: ``SimulationResult.residual_bearing_displacement``, the
+  measures' ``residual_bearing_disp``), ``D_r,lim`` = :data:`RESIDUAL_LIMIT`. The friction env
+  has no device, so J9 = 0 and the score is ``(J1 + J3 + D_r / D_r,lim) / 3``.
+
+The residual limit. EN 1998-2:2005 (Eurocode 8, bridges), clause 7.7.1 "lateral restoring
+capability", bounds the isolation system's residual displacement by ``d_r = F_0 / K_p``, the
+force at zero displacement over the post-elastic (restoring) stiffness; for a friction pendulum
+``F_0 = mu W`` and ``K_p = W / R``, so ``d_r = mu R``: the largest offset at which the pendulum
+cannot overcome friction. The limit here is that of the paper's bearing at its nominal
+(high-speed) friction, ``mu_max R = 0.0374 x 0.778 m = 0.0291 m``, so a passive bearing at the
+nominal friction scores at most about 1 on the term. The clause and its ``d_r`` are cited
+from the literature on it (e.g. Katsaras, Panagiotakos & Kolias 2008, "Restoring capability of
+bilinear hysteretic seismic isolation systems", Earthquake Eng. Struct. Dyn. 37:557-575); the
+standard's text itself was not available to check here. The AASHTO Guide Specifications for
+Seismic Isolation Design (2010/2014, art. 12.2) state the restoring requirement as a period or
+a force increment, not as a displacement.
+
+Units: ``RESIDUAL_LIMIT`` [m]; the scores [-].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from .criterion import record_score
+from .settings import DEVICE_ENV_V1
+
+RECENTRE_ENV = "fpb_env/FPBBridgeRecentre-v0"
+#: [m] the residual bearing displacement limit of the re-centring task: ``mu_max R`` of the
+#: paper's bearing (EN 1998-2 7.7.1's ``d_r = F_0 / K_p``; module notes)
+RESIDUAL_LIMIT = 0.0374 * 0.778
+RESIDUAL_KEY = "residual_bearing_disp"  # the measures' entry [m]
+
+#: the record sets of the splits (loaded by ``agents.headroom.records``): 8 synthetic
+#: Clough-Penzien motions (seeds 1000-1007), the FEMA P695 far-field set and its validation
+#: part, the paper's three records and the FEMA P695 near-field set
+TRAIN_SETS = ("synthetic-train", "farfield")
+VALIDATION_SETS = ("farfield-val",)
+TEST_SETS = ("paper", "nearfield")
+
+
+def recentre_score(row: Mapping[str, float], ref: Mapping[str, Mapping[str, float]]) -> float:
+    """The re-centring task's per-record score: :func:`record_score` plus
+    ``residual_bearing_disp / (3 RESIDUAL_LIMIT)`` (``row``: raw criteria with the residual [m])."""
+    return record_score(row, ref) + float(row[RESIDUAL_KEY]) / (3.0 * RESIDUAL_LIMIT)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One task of the suite.
+
+    Attributes
+    ----------
+    env_id : str
+        The registered id (its float64 return is minus ``score``).
+    title : str
+        One line.
+    score : callable
+        ``score(row, ref) -> float``: the per-record criterion [-] of the raw criteria ``row``
+        (as the batched measures) against the record's references (``isolated``, ``hinged``).
+    channel : {"device", "friction"}
+        The action channel the task's controllers drive.
+    train, validation, test : tuple of str
+        The record sets of each split (:data:`TRAIN_SETS` ...).
+    criterion : str
+        The criterion as a formula (docs).
+    """
+
+    env_id: str
+    title: str
+    score: Callable[[Mapping[str, float], Mapping[str, Mapping[str, float]]], float]
+    channel: str
+    train: tuple[str, ...] = TRAIN_SETS
+    validation: tuple[str, ...] = VALIDATION_SETS
+    test: tuple[str, ...] = TEST_SETS
+    criterion: str = ""
+
+
+TASKS: dict[str, Task] = {
+    DEVICE_ENV_V1: Task(DEVICE_ENV_V1, "abutment device, peak criterion", record_score, "device",
+                        criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3"),
+    RECENTRE_ENV: Task(RECENTRE_ENV, "re-centring with bearing friction", recentre_score, "friction",
+                       criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + D_r/D_r,lim) / 3, "
+                                 f"D_r,lim = {RESIDUAL_LIMIT:.4f} m"),
+}  # fmt: skip
+
+
+def task(env_id: str) -> Task:
+    """The task of ``env_id``; ``ValueError`` naming the known ids otherwise."""
+    try:
+        return TASKS[env_id]
+    except (KeyError, TypeError):
+        raise ValueError(f"task must be one of {sorted(TASKS)}, got {env_id!r}") from None
