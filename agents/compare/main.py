@@ -61,7 +61,7 @@ def parse(argv):
     p.add_argument("--all-files", action="store_true",
                    help="with the paper's folder, also its other record files")
     p.add_argument("--fema", choices=("nearfield", "nearfield_pulse", "nearfield_no_pulse"))
-    p.add_argument("--out", default="results/compare", help="output folder")
+    p.add_argument("--out", default=None, help="output folder (default results/compare); with --headroom a .json file")
     p.add_argument("--rl", nargs="+", default=None,
                    help="RL model paths or folders of seed runs (paths differing by seed<k> are one agent)")
     p.add_argument("--rl-torch", action="store_true",
@@ -82,6 +82,10 @@ def parse(argv):
     p.add_argument("--bootstrap", type=int, default=N_BOOT, help="bootstrap draws of the intervals")
     p.add_argument("--no-figures", action="store_true")
     p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--headroom", action="store_true",
+                   help="print the headroom table of --task (agents.headroom): passive tuned on training, "
+                        "passive and causal ceilings, oracle")
+    p.add_argument("--task", default=None, help="a task id of fpb_env.benchmark.tasks (with --headroom)")
     argv = list(argv)
     return p.parse_args(argv[1:] if argv[:1] == ["--"] else argv)  # `fpb-env compare -- ...`
 
@@ -205,6 +209,13 @@ def _section(pga, records, sets, set_of, cluster, args, runs, rlr, groups, best_
 def main(argv: list[str] | None = None) -> int:
     """Run the comparison; returns the exit status (0, or 2 on refusal/bad input)."""
     args = parse(sys.argv[1:] if argv is None else argv)
+    if args.headroom or args.task is not None:
+        if not args.headroom:
+            return fail("--task is used with --headroom")
+        from ..headroom.cli import run
+
+        return run(args)
+    args.out = "results/compare" if args.out is None else args.out
     try:  # one BLAS thread: many small products, on machines shared with training runs
         from threadpoolctl import threadpool_limits
 

@@ -1,0 +1,154 @@
+"""The headroom of a task: four numbers on its test records, with cluster-bootstrap intervals.
+
+For a task (:mod:`fpb_env.benchmark.tasks`), :func:`headroom` measures on the held-out test
+records, each row with its 95 % interval resampling recordings (``agents.compare.stats``):
+
+(a) ``passive (train-tuned)`` -- the best passive setting of the passive grid on the training
+    records, scored on the test records;
+(b) ``passive ceiling`` -- the best passive setting of the grid on the test records themselves;
+(c) ``causal ceiling`` -- the best structured causal law (:mod:`agents.headroom.laws` and
+    :class:`agents.adaptive.IntensityRatchet`, the grids of :mod:`agents.headroom.grids`) on
+    the test records themselves;
+(d) ``oracle (non-causal)`` -- each record's best passive setting of the grid.
+
+Every row has its paired difference to (a) on the same records; (c) - (b) too. The task **has
+room** when (c) < (b) and the paired interval of (c) - (b) lies below 0. The passive grid is
+run once on the training and the test records together (one batched run per setting); each
+causal law once on the test records. The references are cached in a ``ResultCache``.
+
+Units: scores [-]; levels [-].
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner, run_batch
+from fpb_env.benchmark.reference_bridges import references
+from fpb_env.benchmark.tasks import Task
+
+from ..compare.runs import recording_of
+from ..compare.stats import N_BOOT, cluster_bootstrap, paired
+from .grids import Candidate
+
+ROWS = ("passive (train-tuned)", "passive ceiling", "causal ceiling", "oracle (non-causal)")
+
+
+def _scores(task: Task, eps, refs) -> dict[str, float]:
+    return {ep.record: float(task.score(ep.measures, refs[ep.record])) for ep in eps}
+
+
+def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Candidate],
+             causal: Sequence[Candidate], *, cache: Any = None, n_boot: int = N_BOOT,
+             log: Callable[[str], None] = print) -> dict[str, Any]:  # fmt: skip
+    """The headroom table of ``task`` (module doc).
+
+    Parameters
+    ----------
+    task : Task
+        The task (its env id and score).
+    train, test : sequence of GroundMotion
+        The training and the test records (distinct names).
+    passive, causal : sequence of Candidate
+        The passive settings and the causal laws to tune over.
+    cache : ResultCache, optional
+        Cache of the references.
+    n_boot : int
+        Bootstrap draws.
+    log : callable
+        Progress lines.
+
+    Returns
+    -------
+    dict
+        ``rows`` (name -> ``{"setting", "score": {mean, lo, hi, ...}, "diff_train_passive"}``),
+        ``causal_minus_passive_ceiling`` (paired interval), ``has_room``, ``per_record``
+        (row -> record -> score), the grids' means (``passive_grid``, ``causal_grid``),
+        ``seconds`` per part and the record counts.
+    """
+    if not passive or not causal:
+        raise ValueError("the passive and the causal grids must not be empty")
+    clash = {g.name for g in train} & {g.name for g in test}
+    if clash:
+        raise ValueError(f"training and test records share names {sorted(clash)[:3]}")
+    secs: dict[str, float] = {}
+    t0 = time.perf_counter()
+    refs = references([*train, *test], conventional=False, cache=cache)
+    secs["references"] = time.perf_counter() - t0
+    log(f"references of {len(train) + len(test)} records in {secs['references']:.1f} s")
+    test_names = [g.name for g in test]
+    cluster = {g.name: recording_of(g) for g in test}
+
+    t0 = time.perf_counter()
+    both = [*train, *test]
+    runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(both)))
+    pas: list[tuple[Candidate, float, dict[str, float]]] = []  # (setting, train mean, test scores)
+    for c in passive:
+        sc = _scores(task, run_batch(c.factory, both, params=c.params, runner=runner), refs)
+        train_mean = float(np.mean([sc[g.name] for g in train])) if train else float("nan")
+        pas.append((c, train_mean, {n: sc[n] for n in test_names}))
+        log(f"  passive {c.label}: train {train_mean:.4f}, test {np.mean(list(pas[-1][2].values())):.4f}")
+    secs["passive grid"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)))
+    cau: list[tuple[Candidate, dict[str, float]]] = []
+    for c in causal:
+        cau.append((c, _scores(task, run_batch(c.factory, test, params=c.params, runner=runner), refs)))
+        log(f"  causal {c.label}: test {np.mean(list(cau[-1][1].values())):.4f}")
+    secs["causal grid"] = time.perf_counter() - t0
+
+    def mean(d):
+        return float(np.mean([d[n] for n in test_names]))
+
+    a = min(pas, key=lambda r: r[1]) if train else None
+    b = min(pas, key=lambda r: mean(r[2]))
+    c = min(cau, key=lambda r: mean(r[1]))
+    oracle_choice = {n: min(pas, key=lambda r: r[2][n])[0].label for n in test_names}
+    per = {ROWS[1]: b[2], ROWS[2]: c[1],
+           ROWS[3]: {n: min(r[2][n] for r in pas) for n in test_names}}  # fmt: skip
+    settings = {ROWS[1]: b[0].describe(), ROWS[2]: c[0].describe(),
+                ROWS[3]: "each record's best setting of the passive grid"}  # fmt: skip
+    if a is not None:
+        per = {ROWS[0]: a[2], **per}
+        settings = {ROWS[0]: a[0].describe(), **settings}
+    keys = {n: (n,) for n in test_names}
+    cl = {(n,): cluster[n] for n in test_names}
+
+    def keyed(d):
+        return {keys[n]: v for n, v in d.items()}
+
+    rows = {}
+    for name, d in per.items():
+        rows[name] = {"setting": settings[name],
+                      "score": cluster_bootstrap([d[n] for n in test_names], [cluster[n] for n in test_names], n_boot),
+                      "diff_train_passive": paired(keyed(d), keyed(per[ROWS[0]]), cl, n_boot) if a else None}
+    gap = paired(keyed(per[ROWS[2]]), keyed(per[ROWS[1]]), cl, n_boot)
+    return {
+        "task": task.env_id, "criterion": task.criterion, "rows": rows,
+        "causal_minus_passive_ceiling": gap, "has_room": bool(gap["mean"] < 0.0 and gap["hi"] < 0.0),
+        "per_record": per, "oracle_settings": oracle_choice,
+        "passive_grid": [{"setting": r[0].describe(), "train": r[1], "test": mean(r[2])} for r in pas],
+        "causal_grid": [{"setting": r[0].describe(), "test": mean(r[1])} for r in cau],
+        "n_train": len(train), "n_test": len(test), "recordings": len(set(cluster.values())),
+        "n_boot": int(n_boot), "seconds": secs,
+    }  # fmt: skip
+
+
+def table_text(result: Mapping[str, Any]) -> str:
+    """The headroom table as Markdown (mean, 95 % interval, paired difference to (a))."""
+    lines = [f"headroom of {result['task']} on {result['n_test']} test records ({result['recordings']} recordings; "
+             f"tuned on {result['n_train']} training records); score = {result['criterion']}", "",
+             "| row | setting | mean score [95 % CI] | paired diff to (a) [95 % CI] |", "| --- | --- | --- | --- |"]
+    for name, r in result["rows"].items():
+        s, d = r["score"], r["diff_train_passive"]
+        diff = f"{d['mean']:+.4f} [{d['lo']:+.4f}, {d['hi']:+.4f}]" if d else "-"
+        lines.append(f"| {name} | {r['setting']} | {s['mean']:.4f} [{s['lo']:.4f}, {s['hi']:.4f}] | {diff} |")
+    g = result["causal_minus_passive_ceiling"]
+    lines += ["", f"causal ceiling - passive ceiling: {g['mean']:+.4f} [{g['lo']:+.4f}, {g['hi']:+.4f}] "
+              f"(paired, {result['n_boot']} draws): {'HAS ROOM' if result['has_room'] else 'no measured causal room'}"]
+    return "\n".join(lines)
