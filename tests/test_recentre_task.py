@@ -105,3 +105,10 @@ def test_task_registry():
     with pytest.raises(ValueError, match="task must be one of .*'nope'"):
         task("nope")
     assert RESIDUAL_LIMIT == pytest.approx(0.0291, abs=1e-4)
+
+
+def test_gymnasium_env_checker_passes():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(RECENTRE_ENV, synthetic_duration=2.0, tail_duration=0.5)
+    check_env(env.unwrapped, skip_render_check=True)

@@ -13,7 +13,8 @@ Causal (:func:`causal`), small grids on purpose (the cost limit: a task's table 
   on |deck displacement| (0.1, 0.2 at 0.1 m): 40 laws;
 * friction -- release after the strong shaking (1, 0.6, 0.3 while shaking, then 0, after 2 or
   5 s of quiet); ratchets with release on the peak |ag|, the peak pier shear and the peak deck
-  displacement; state feedback on |deck velocity|: 18 laws.
+  displacement; state feedback on |deck velocity| (``min((|v| / x_ref)^exponent, 1)`` with
+  x_ref 0.25, 0.5, 1 m/s and exponent 0.5, 1; and half of it at 0.5 m/s): 21 laws.
 
 Units: levels [-]; ``pga_ref`` [g]; ``quiet`` [s]; the signals' (``agents.headroom.laws``).
 """
@@ -82,9 +83,9 @@ def causal(channel: str) -> list[Candidate]:
                       x_ref=(1.0,), release=(0.0,), quiet=(3.0,)),
             *_product(FrictionLaw, signal=("deck_disp_peak",), level_ref=(0.5, 1.0), exponent=(1.0,),
                       x_ref=(0.1,), release=(0.0,), quiet=(3.0,)),
-            *_product(FrictionLaw, signal=("deck_vel",), level_ref=(0.5, 1.0), exponent=(1.0,), x_ref=(0.5,)),
-            *_product(FrictionLaw, signal=("ground_acc_peak",), level_ref=(1.0, 0.6), exponent=(0.0,),
-                      release=(0.1,), quiet=(3.0,)),
+            *_product(FrictionLaw, signal=("deck_vel",), level_ref=(1.0,), exponent=(0.5, 1.0),
+                      x_ref=(0.25, 0.5, 1.0)),
+            Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 0.5, "exponent": 1.0, "x_ref": 0.5}),
         ]  # fmt: skip
     raise ValueError(f"channel must be 'device' or 'friction', got {channel!r}")
 

@@ -9,7 +9,10 @@ records, each row with its 95 % interval resampling recordings (``agents.compare
 (c) ``causal ceiling`` -- the best structured causal law (:mod:`agents.headroom.laws` and
     :class:`agents.adaptive.IntensityRatchet`, the grids of :mod:`agents.headroom.grids`) on
     the test records themselves;
-(d) ``oracle (non-causal)`` -- each record's best passive setting of the grid.
+(d) ``oracle (non-causal)`` -- each record's best passive setting: of the grid, and on a task
+    scored by the v1 criterion with the device (``fine_oracle``), also of issue 11's oracle
+    constant (:func:`agents.oracle.oracle_constant`: 101 levels and a golden-section
+    refinement per record, cached), whichever is lower on the record.
 
 Every row has its paired difference to (a) on the same records; (c) - (b) too. The task **has
 room** when (c) < (b) and the paired interval of (c) - (b) lies below 0. The passive grid is
@@ -29,10 +32,12 @@ import numpy as np
 
 from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner, run_batch
 from fpb_env.benchmark.reference_bridges import references
+from fpb_env.benchmark.criterion import record_score
 from fpb_env.benchmark.tasks import Task
 
 from ..compare.runs import recording_of
 from ..compare.stats import N_BOOT, cluster_bootstrap, paired
+from ..oracle import oracle_constant
 from .grids import Candidate
 
 ROWS = ("passive (train-tuned)", "passive ceiling", "causal ceiling", "oracle (non-causal)")
@@ -44,7 +49,7 @@ def _scores(task: Task, eps, refs) -> dict[str, float]:
 
 def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Candidate],
              causal: Sequence[Candidate], *, cache: Any = None, n_boot: int = N_BOOT,
-             log: Callable[[str], None] = print) -> dict[str, Any]:  # fmt: skip
+             fine_oracle: bool = True, log: Callable[[str], None] = print) -> dict[str, Any]:  # fmt: skip
     """The headroom table of ``task`` (module doc).
 
     Parameters
@@ -59,6 +64,9 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
         Cache of the references.
     n_boot : int
         Bootstrap draws.
+    fine_oracle : bool
+        On a device task scored by the v1 criterion, refine the oracle by
+        :func:`agents.oracle.oracle_constant` (module doc); ignored on other tasks.
     log : callable
         Progress lines.
 
@@ -109,10 +117,18 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
     b = min(pas, key=lambda r: mean(r[2]))
     c = min(cau, key=lambda r: mean(r[1]))
     oracle_choice = {n: min(pas, key=lambda r: r[2][n])[0].label for n in test_names}
-    per = {ROWS[1]: b[2], ROWS[2]: c[1],
-           ROWS[3]: {n: min(r[2][n] for r in pas) for n in test_names}}  # fmt: skip
-    settings = {ROWS[1]: b[0].describe(), ROWS[2]: c[0].describe(),
-                ROWS[3]: "each record's best setting of the passive grid"}  # fmt: skip
+    oracle = {n: min(r[2][n] for r in pas) for n in test_names}
+    which = "each record's best setting of the passive grid"
+    if fine_oracle and task.channel == "device" and task.score is record_score:
+        t0 = time.perf_counter()
+        orc = oracle_constant(test, refs, env_id=task.env_id, cache=cache)
+        secs["oracle constant"] = time.perf_counter() - t0
+        for n in test_names:
+            if orc[n]["score"] < oracle[n]:
+                oracle[n], oracle_choice[n] = float(orc[n]["score"]), f"level={orc[n]['level']:.4f}"
+        which = "each record's best constant level (oracle_constant: 101 levels + golden section; and the grid)"
+    per = {ROWS[1]: b[2], ROWS[2]: c[1], ROWS[3]: oracle}
+    settings = {ROWS[1]: b[0].describe(), ROWS[2]: c[0].describe(), ROWS[3]: which}
     if a is not None:
         per = {ROWS[0]: a[2], **per}
         settings = {ROWS[0]: a[0].describe(), **settings}
