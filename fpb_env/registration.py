@@ -1,6 +1,7 @@
 """Registration of the ``fpb_env`` environments with Gymnasium.
 
-``import fpb_env`` calls :func:`register_envs` (the v0 and v1 ids), so
+``import fpb_env`` calls :func:`register_envs` (the v0 and v1 ids, and the control suite's task
+ids of :data:`TASK_ENVS`), so
 ``gymnasium.make("fpb_env/FPBBridge-v0")``
 works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
 Every id also has a ``vector_entry_point``, the native
@@ -36,7 +37,8 @@ V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
 #: the control suite's task ids (``fpb_env.benchmark.tasks``): their own entry points, no native
 #: vector env (``fpb_env.envs.recentre``)
 TASK_ENVS: dict[str, tuple[str, dict[str, Any]]] = {
-    "fpb_env/FPBBridgeRecentre-v0": ("fpb_env.envs.recentre:FPBBridgeRecentreEnv", {"control": "friction", **V1_KWARGS}),
+    "fpb_env/FPBBridgeRecentre-v0": ("fpb_env.envs.recentre:FPBBridgeRecentreEnv",
+                                     {"control": "friction", **V1_KWARGS}),
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 

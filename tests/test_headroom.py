@@ -6,6 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_benchmark_reward import synthetic_records
 
 import fpb_env  # noqa: F401
 from agents.compare.main import main as compare_main
@@ -13,8 +14,6 @@ from agents.headroom import ROWS, Candidate, DeviceLaw, FrictionLaw, headroom, t
 from agents.passive import ConstantFriction, ConstantLevel
 from fpb_env.benchmark.tasks import RECENTRE_ENV, TASKS
 from fpb_env.units import STANDARD_GRAVITY
-
-from test_benchmark_reward import synthetic_records
 
 
 def _obs(env, ag):

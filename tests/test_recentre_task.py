@@ -7,6 +7,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from test_benchmark_reward import synthetic_records
 
 import fpb_env  # noqa: F401
 from fpb_env.analysis.metrics import response_measures
@@ -16,8 +17,6 @@ from fpb_env.benchmark.tasks import RECENTRE_ENV, RESIDUAL_KEY, RESIDUAL_LIMIT, 
 from fpb_env.envs.bridge_env import FPBBridgeEnv
 from fpb_env.envs.recentre import FPBBridgeRecentreEnv
 from fpb_env.registration import ENV_KWARGS, V1_ENV_KWARGS
-
-from test_benchmark_reward import synthetic_records
 
 
 def _rollout(env, gm, actions):

@@ -40,9 +40,11 @@ class Candidate:
 
     @property
     def label(self) -> str:
+        """``Factory(name=value, ...)``."""
         return f"{self.factory.__name__}({', '.join(f'{k}={v}' for k, v in self.params.items())})"
 
     def describe(self) -> str:
+        """The setting as text (the table's)."""
         return self.label
 
 

@@ -31,8 +31,8 @@ from typing import Any
 import numpy as np
 
 from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner, run_batch
-from fpb_env.benchmark.reference_bridges import references
 from fpb_env.benchmark.criterion import record_score
+from fpb_env.benchmark.reference_bridges import references
 from fpb_env.benchmark.tasks import Task
 
 from ..compare.runs import recording_of
