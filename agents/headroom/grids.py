@@ -61,6 +61,13 @@ PASSIVE: dict[str, list[Candidate]] = {
 }
 
 
+#: settings the oracle also tries per record (the friction grid's midpoints: a 0.05 grid in all)
+ORACLE_EXTRA: dict[str, list[Candidate]] = {
+    "device": [],  # the device's oracle is refined by agents.oracle.oracle_constant instead
+    "friction": [Candidate(ConstantFriction, {"level": k / 20}) for k in range(1, 20, 2)],
+}
+
+
 def causal(channel: str) -> list[Candidate]:
     """The causal laws of a channel (module doc)."""
     if channel == "device":

@@ -24,6 +24,7 @@ Units: scores [-]; levels [-].
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -31,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner, run_batch
-from fpb_env.benchmark.criterion import record_score
+from fpb_env.benchmark.criterion import inverse, record_score
 from fpb_env.benchmark.reference_bridges import references
 from fpb_env.benchmark.tasks import Task
 
@@ -43,13 +44,23 @@ from .grids import Candidate
 ROWS = ("passive (train-tuned)", "passive ceiling", "causal ceiling", "oracle (non-causal)")
 
 
-def _scores(task: Task, eps, refs) -> dict[str, float]:
+def _scores(task: Task, eps, refs, terms: dict) -> dict[str, float]:
+    """Per record: the task's score; ``terms`` gets the score's parts (J1 / J1_iso, J3 / J3_iso,
+    J9 / J9_hinged, the residual bearing displacement [m])."""
+    for ep in eps:
+        ref, m = refs[ep.record], ep.measures
+        fh = ref["hinged"]["J9"] if m["J9"] > 0 else math.nan  # read only where the device carries force
+        terms[ep.record] = {"J1/J1_iso": m["J1"] * inverse(ref["isolated"]["J1"]),
+                            "J3/J3_iso": m["J3"] * inverse(ref["isolated"]["J3"]),
+                            "J9/J9_hinged": (m["J9"] / fh if fh > 0 else math.inf) if m["J9"] > 0 else 0.0,
+                            "residual_bearing_disp_m": m.get("residual_bearing_disp", float("nan"))}
     return {ep.record: float(task.score(ep.measures, refs[ep.record])) for ep in eps}
 
 
 def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Candidate],
              causal: Sequence[Candidate], *, cache: Any = None, n_boot: int = N_BOOT,
-             fine_oracle: bool = True, log: Callable[[str], None] = print) -> dict[str, Any]:  # fmt: skip
+             oracle_extra: Sequence[Candidate] = (), fine_oracle: bool = True,
+             log: Callable[[str], None] = print) -> dict[str, Any]:  # fmt: skip
     """The headroom table of ``task`` (module doc).
 
     Parameters
@@ -64,6 +75,8 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
         Cache of the references.
     n_boot : int
         Bootstrap draws.
+    oracle_extra : sequence of Candidate
+        More passive settings for the oracle only (run on the test records).
     fine_oracle : bool
         On a device task scored by the v1 criterion, refine the oracle by
         :func:`agents.oracle.oracle_constant` (module doc); ignored on other tasks.
@@ -95,8 +108,10 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
     both = [*train, *test]
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(both)))
     pas: list[tuple[Candidate, float, dict[str, float]]] = []  # (setting, train mean, test scores)
+    terms: dict[str, dict] = {}  # setting -> record -> the score's parts
     for c in passive:
-        sc = _scores(task, run_batch(c.factory, both, params=c.params, runner=runner), refs)
+        terms[c.label] = {}
+        sc = _scores(task, run_batch(c.factory, both, params=c.params, runner=runner), refs, terms[c.label])
         train_mean = float(np.mean([sc[g.name] for g in train])) if train else float("nan")
         pas.append((c, train_mean, {n: sc[n] for n in test_names}))
         log(f"  passive {c.label}: train {train_mean:.4f}, test {np.mean(list(pas[-1][2].values())):.4f}")
@@ -106,7 +121,9 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)))
     cau: list[tuple[Candidate, dict[str, float]]] = []
     for c in causal:
-        cau.append((c, _scores(task, run_batch(c.factory, test, params=c.params, runner=runner), refs)))
+        terms[c.label] = {}
+        cau.append((c, _scores(task, run_batch(c.factory, test, params=c.params, runner=runner), refs,
+                               terms[c.label])))
         log(f"  causal {c.label}: test {np.mean(list(cau[-1][1].values())):.4f}")
     secs["causal grid"] = time.perf_counter() - t0
 
@@ -117,8 +134,17 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
     b = min(pas, key=lambda r: mean(r[2]))
     c = min(cau, key=lambda r: mean(r[1]))
     oracle_choice = {n: min(pas, key=lambda r: r[2][n])[0].label for n in test_names}
-    oracle = {n: min(r[2][n] for r in pas) for n in test_names}
     which = "each record's best setting of the passive grid"
+    oracle = {n: min(r[2][n] for r in pas) for n in test_names}
+    t0 = time.perf_counter()
+    for extra in oracle_extra:  # finer passive settings, for the oracle only
+        sc = _scores(task, run_batch(extra.factory, test, params=extra.params, runner=runner), refs, {})
+        for n in test_names:
+            if sc[n] < oracle[n]:
+                oracle[n], oracle_choice[n] = sc[n], extra.label
+    if oracle_extra:
+        secs["oracle settings"] = time.perf_counter() - t0
+        which = f"each record's best setting of the passive grid and {len(oracle_extra)} more"
     if fine_oracle and task.channel == "device" and task.score is record_score:
         t0 = time.perf_counter()
         orc = oracle_constant(test, refs, env_id=task.env_id, cache=cache)
@@ -140,7 +166,10 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
 
     rows = {}
     for name, d in per.items():
-        rows[name] = {"setting": settings[name],
+        label = {ROWS[0]: a[0].label if a else None, ROWS[1]: b[0].label, ROWS[2]: c[0].label}.get(name)
+        parts = {k: float(np.mean([terms[label][n][k] for n in test_names])) for k in terms[label][test_names[0]]} \
+            if label else None
+        rows[name] = {"setting": settings[name], "terms": parts,
                       "score": cluster_bootstrap([d[n] for n in test_names], [cluster[n] for n in test_names], n_boot),
                       "diff_train_passive": paired(keyed(d), keyed(per[ROWS[0]]), cl, n_boot) if a else None}
     gap = paired(keyed(per[ROWS[2]]), keyed(per[ROWS[1]]), cl, n_boot)
@@ -164,6 +193,10 @@ def table_text(result: Mapping[str, Any]) -> str:
         s, d = r["score"], r["diff_train_passive"]
         diff = f"{d['mean']:+.4f} [{d['lo']:+.4f}, {d['hi']:+.4f}]" if d else "-"
         lines.append(f"| {name} | {r['setting']} | {s['mean']:.4f} [{s['lo']:.4f}, {s['hi']:.4f}] | {diff} |")
+    lines += ["", "means of the score's parts on the test records:"]
+    for name, r in result["rows"].items():
+        if r.get("terms"):
+            lines.append(f"  {name}: " + ", ".join(f"{k} {v:.4f}" for k, v in r["terms"].items()))
     g = result["causal_minus_passive_ceiling"]
     lines += ["", f"causal ceiling - passive ceiling: {g['mean']:+.4f} [{g['lo']:+.4f}, {g['hi']:+.4f}] "
               f"(paired, {result['n_boot']} draws): {'HAS ROOM' if result['has_room'] else 'no measured causal room'}"]
