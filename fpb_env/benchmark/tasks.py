@@ -10,6 +10,9 @@ Tasks (:data:`TASKS`):
 
 * ``fpb_env/FPBBridge-v1`` -- the abutment device, the v1 criterion
   ``(J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged) / 3``. Issue 11 measured no causal room on it.
+* ``fpb_env/FPBBridgeFriction-v1`` -- the bearing friction with the v1 criterion (no device:
+  ``(J1 / J1_iso + J3 / J3_iso) / 3``): the re-centring task without its residual term, to
+  show how much of that task's room the residual term makes.
 * ``fpb_env/FPBBridgeRecentre-v0`` -- re-centring with bearing friction: the semi-active bearing
   friction of ``FPBBridgeFriction-v1`` (the same dynamics, observation and actuator lag), whose
   criterion adds the residual bearing displacement to v1's terms, with v1's weight 1/3:
@@ -43,7 +46,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 from .criterion import record_score
-from .settings import DEVICE_ENV_V1
+from .settings import DEVICE_ENV_V1, FRICTION_ENV_V1
 
 RECENTRE_ENV = "fpb_env/FPBBridgeRecentre-v0"
 #: [m] the residual bearing displacement limit of the re-centring task: ``mu_max R`` of the
@@ -99,6 +102,8 @@ class Task:
 TASKS: dict[str, Task] = {
     DEVICE_ENV_V1: Task(DEVICE_ENV_V1, "abutment device, peak criterion", record_score, "device",
                         criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3"),
+    FRICTION_ENV_V1: Task(FRICTION_ENV_V1, "bearing friction, peak criterion", record_score, "friction",
+                          criterion="(J1/J1_iso + J3/J3_iso) / 3 (no device: J9 = 0)"),
     RECENTRE_ENV: Task(RECENTRE_ENV, "re-centring with bearing friction", recentre_score, "friction",
                        criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + D_r/D_r,lim) / 3, "
                                  f"D_r,lim = {RESIDUAL_LIMIT:.4f} m"),
