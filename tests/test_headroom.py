@@ -110,3 +110,26 @@ def test_cli_errors(argv, match, capsys, tmp_path):
     assert compare_main([*argv, "--cache", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and match in err[0]
+
+
+def test_cli_prints_the_table_and_writes_json(monkeypatch, tmp_path, capsys):
+    import json
+
+    import agents.headroom.cli as cli
+
+    recs = synthetic_records(4, 4.0)
+    monkeypatch.setattr(cli, "load_split", lambda sets: recs[:2] if "farfield" in sets else recs[2:])
+    monkeypatch.setattr(cli, "PASSIVE", {"friction": [Candidate(ConstantFriction, {"level": lv}) for lv in (0.2, 0.8)]})
+    monkeypatch.setattr(cli, "causal", lambda ch: [Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0,
+                                                                           "exponent": 1.0, "x_ref": 0.5})])
+    monkeypatch.setattr(cli, "ORACLE_EXTRA", {"friction": []})
+    out = tmp_path / "h.json"
+    argv = ["--headroom", "--task", RECENTRE_ENV, "--out", str(out), "--cache", str(tmp_path / "c"),
+            "--bootstrap", "100"]
+    assert compare_main(argv) == 0
+    text = capsys.readouterr().out
+    assert "| causal ceiling | FrictionLaw(signal=deck_vel" in text and "causal ceiling - passive ceiling" in text
+    res = json.loads(out.read_text())
+    assert list(res["rows"]) == list(ROWS) and res["n_test"] == 2 and res["task"] == RECENTRE_ENV
+    assert compare_main(argv) == 2  # an existing --out is kept
+    assert "exists; use --overwrite" in capsys.readouterr().err
