@@ -10,10 +10,10 @@ Causal (:func:`causal`), small grids on purpose (the cost limit: a task's table 
   exponent 0.25, 0.5, 1 x pga_ref 0.3, 0.6 g); ratchets on the observed peak pier shear and the
   peak deck displacement (level_ref 0.08, 0.12 x exponent 0.5, 1); release after the strong
   shaking (constant 0.10, 0.12, 0.14 while shaking, then 0 or 0.05); a state-feedback level
-  on |deck displacement| (0.1, 0.2 at 0.1 m): 40 laws;
+  on the deck displacement ``|u|`` (0.1, 0.2 at 0.1 m): 40 laws;
 * friction -- release after the strong shaking (1, 0.6, 0.3 while shaking, then 0, after 2 or
-  5 s of quiet); ratchets with release on the peak |ag|, the peak pier shear and the peak deck
-  displacement; state feedback on |deck velocity| (``min((|v| / x_ref)^exponent, 1)`` with
+  5 s of quiet); ratchets with release on the peak ``|ag|``, the peak pier shear and the peak deck
+  displacement; state feedback on the deck velocity ``|v|`` (``min((|v| / x_ref)^exponent, 1)`` with
   x_ref 0.25, 0.5, 1 m/s and exponent 0.5, 1; and half of it at 0.5 m/s): 21 laws.
 
 Units: levels [-]; ``pga_ref`` [g]; ``quiet`` [s]; the signals' (``agents.headroom.laws``).

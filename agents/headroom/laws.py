@@ -11,12 +11,12 @@ One law, :class:`StructuredLaw` (:class:`DeviceLaw` drives the abutment device,
 with ``x`` one of :data:`SIGNALS`:
 
 * running measures (ratchets: ``x`` never decreases) -- ``ground_acc_peak`` (the running peak
-  |ag| [g], :class:`agents.adaptive.IntensityRatchet`'s), ``pier_shear_peak`` (the observed
+  ``|ag|`` [g], :class:`agents.adaptive.IntensityRatchet`'s), ``pier_shear_peak`` (the observed
   running peak pier shear / (0.1 W_ref) [-]), ``deck_disp_peak`` (observed running peak deck
   displacement [m]), ``arias`` (the running integral of ag^2 dt [m^2/s^3], the Arias intensity
   without its pi / 2g);
-* the state (state-feedback levels) -- ``deck_disp`` (|deck-end displacement| [m]) and
-  ``deck_vel`` (|deck-end velocity| [m/s]) now.
+* the state (state-feedback levels) -- ``deck_disp`` (the deck-end displacement ``|u|`` [m]) and
+  ``deck_vel`` (the deck-end velocity ``|v|`` [m/s]) now.
 
 ``exponent = 0`` is the constant ``level_ref``. The shaking is over when ``|ag|`` has stayed
 below ``quiet_frac`` times its running peak for ``quiet`` seconds (it restarts if strong shaking

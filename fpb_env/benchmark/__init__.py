@@ -18,6 +18,9 @@ fixed records, batched or one episode at a time.
 * :func:`run_episode`, :func:`iter_episodes`, :func:`run_records` -- one ``gymnasium.make`` env,
   episode by episode, with full :class:`fpb_env.SimulationResult` histories
   (:mod:`~fpb_env.benchmark.single`).
+* :data:`TASKS` -- the control suite's tasks: an env id, its criterion and its record split
+  (:mod:`~fpb_env.benchmark.tasks`; the re-centring task :data:`RECENTRE_ENV` adds the residual
+  bearing displacement over :data:`RESIDUAL_LIMIT` to the criterion).
 * Controllers the library itself needs: the :class:`Controller` base class
   (:mod:`~fpb_env.benchmark.controller`), the passive :class:`ConstantLevel` and
   :class:`ConstantFriction` and the conventional bridge (:mod:`~fpb_env.benchmark.passive`),
@@ -58,6 +61,7 @@ _WHERE = {
                      "hinged", "isolated"), "passive"),
     **dict.fromkeys(("RLPolicy", "load_policy"), "policy"),
     **dict.fromkeys(("NumpyPolicy", "numpy_policy"), "fast_policy"),
+    **dict.fromkeys(("RECENTRE_ENV", "RESIDUAL_LIMIT", "TASKS", "Task", "recentre_score", "task"), "tasks"),
 }  # fmt: skip
 
 __all__ = sorted(_WHERE)

@@ -19,7 +19,7 @@ Tasks (:data:`TASKS`):
 
       score = (J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged + D_r / D_r,lim) / 3
 
-  ``D_r`` the residual bearing displacement (max over the bearings of the sliding |DB - DP| at
+  ``D_r`` the residual bearing displacement (max over the bearings of the sliding ``|DB - DP|`` at
   the window's end, record + 5 s tail: ``SimulationResult.residual_bearing_displacement``, the
   measures' ``residual_bearing_disp``), ``D_r,lim`` = :data:`RESIDUAL_LIMIT`. The friction env
   has no device, so J9 = 0 and the score is ``(J1 + J3 + D_r / D_r,lim) / 3``.

@@ -3,7 +3,7 @@ residual bearing displacement at the window's end.
 
 :class:`FPBBridgeRecentreEnv` is :class:`~fpb_env.envs.bridge_env.FPBBridgeEnv` (the same
 dynamics, observation and step rewards, bit for bit) whose last step of an episode also pays
-``-D_r / (3 D_r,lim)``: ``D_r`` the largest |bearing sliding DB - DP| over the bearings at the
+``-D_r / (3 D_r,lim)``: ``D_r`` the largest bearing sliding ``|DB - DP|`` over the bearings at the
 episode's last step (``SimulationResult.residual_bearing_displacement``, from the same float64
 state), ``D_r,lim`` = :data:`fpb_env.benchmark.tasks.RESIDUAL_LIMIT`. With ``reward="benchmark"``
 the float64 return is then minus :func:`fpb_env.benchmark.tasks.recentre_score`
@@ -48,7 +48,7 @@ class FPBBridgeRecentreEnv(FPBBridgeEnv):
         self._slide_rows = np.array([m.output_row(f"DB{i + 1}") - m.output_row(f"DP{i + 1}") for i in range(n_p)])
 
     def residual_bearing_displacement(self) -> float:
-        """The largest |bearing sliding| [m] over the bearings at the episode's current last step."""
+        """The largest bearing sliding ``|DB - DP|`` [m] over the bearings at the episode's current last step."""
         rows = self._k * self.substeps  # the last row of the episode's history
         z = self._X[rows, : self.model.n_dof]
         return float(np.abs(self._slide_rows @ z).max()) if self._slide_rows.size else 0.0
