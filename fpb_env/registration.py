@@ -1,6 +1,7 @@
 """Registration of the ``fpb_env`` environments with Gymnasium.
 
-``import fpb_env`` calls :func:`register_envs` (the v0, v1 and bidirectional ids), so
+``import fpb_env`` calls :func:`register_envs` (the v0, v1 and bidirectional ids, and the control
+suite's task ids of :data:`TASK_ENVS`), so
 ``gymnasium.make("fpb_env/FPBBridge-v0")``
 works after the import, and ``gymnasium.make("fpb_env:fpb_env/FPBBridge-v0")`` without it.
 Every id also has a ``vector_entry_point``, the native
@@ -33,6 +34,12 @@ V1_ENV_KWARGS: dict[str, dict[str, Any]] = {
     "fpb_env/FPBBridgeCombined-v1": {"control": "both", **V1_KWARGS},
 }
 V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
+#: the control suite's task ids (``fpb_env.benchmark.tasks``): their own entry points, no native
+#: vector env (``fpb_env.envs.recentre``)
+TASK_ENVS: dict[str, tuple[str, dict[str, Any]]] = {
+    "fpb_env/FPBBridgeRecentre-v0": ("fpb_env.envs.recentre:FPBBridgeRecentreEnv",
+                                     {"control": "friction", **V1_KWARGS}),
+}
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 #: the bidirectional bridge (issue 21): both abutment devices, the FEMA P695 far-field pairs
 ENV2D_ENTRY_POINT = "fpb_env.envs.bridge2d_env:FPBBridge2DEnv"
@@ -54,6 +61,9 @@ def register_envs() -> None:
     _register(ENV_KWARGS)
     _register(V1_ENV_KWARGS)
     _register(ENV2D_KWARGS, ENV2D_ENTRY_POINT, ENV2D_VECTOR_ENTRY_POINT)
+    for env_id, (entry, kwargs) in TASK_ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry, max_episode_steps=MAX_EPISODE_STEPS, kwargs=dict(kwargs))
 
 
 def register_v1_envs() -> None:
