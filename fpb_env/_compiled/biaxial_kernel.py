@@ -61,18 +61,25 @@ class StepModel2D(NamedTuple):
 
 
 class Work2D(NamedTuple):
-    """Scratch of one step (one row per thread in the batch)."""
+    """Scratch of one step and the stuck set's cache (one row per thread in the batch)."""
 
     f: np.ndarray  # (q,)
     vhat: np.ndarray  # (q,)
     cap: np.ndarray  # (q,)
     zhat: np.ndarray  # (2n,)
-    unk: np.ndarray  # (2q,) int64
-    slot: np.ndarray  # (q,) int64
-    J: np.ndarray  # (2q, 2q)
-    r: np.ndarray  # (2q,)
-    x: np.ndarray  # (2q,)
+    mask: np.ndarray  # (q,) bool
+    cmask: np.ndarray  # (q,) bool: the cached stuck set
+    cm: np.ndarray  # (1,) int64: its size, -1 when the cache is empty
+    lu: np.ndarray  # (q, q) the LU of D_SS
     piv: np.ndarray  # (2q,) int64
+    Sc: np.ndarray  # (q, q) the Schur complement over the rest
+    rhs: np.ndarray  # (q,)
+    y: np.ndarray  # (q,)
+    w: np.ndarray  # (q,)
+    J: np.ndarray  # (q, q)
+    r: np.ndarray  # (q,)
+    x: np.ndarray  # (q,)
+    pl: np.ndarray  # (q,) int64
 
 
 class History2D(NamedTuple):
@@ -86,13 +93,16 @@ class History2D(NamedTuple):
 
 
 def work_2d(q: int, n2: int, rows: int | None = None) -> Work2D:
-    """Scratch of ``_steps2d`` (``rows`` rows for the batch)."""
+    """Scratch of ``_steps2d`` (``rows`` rows for the batch), the cache empty."""
     lead = () if rows is None else (rows,)
     qq = max(q, 1)
-    return Work2D(np.zeros((*lead, q)), np.zeros((*lead, q)), np.zeros((*lead, q)), np.zeros((*lead, n2)),
-                  np.zeros((*lead, 2 * qq), dtype=np.int64), np.zeros((*lead, qq), dtype=np.int64),
-                  np.zeros((*lead, 2 * qq, 2 * qq)), np.zeros((*lead, 2 * qq)), np.zeros((*lead, 2 * qq)),
-                  np.zeros((*lead, 2 * qq), dtype=np.int64))  # fmt: skip
+
+    def z(*shape, dtype=np.float64):
+        return np.zeros((*lead, *shape), dtype=dtype)
+
+    return Work2D(z(q), z(q), z(q), z(n2), z(qq, dtype=np.bool_), z(qq, dtype=np.bool_),
+                  np.full((*lead, 1), -1, dtype=np.int64), z(qq, qq), z(2 * qq, dtype=np.int64), z(qq, qq), z(qq),
+                  z(qq), z(qq), z(qq, qq), z(qq), z(qq), z(qq, dtype=np.int64))  # fmt: skip
 
 
 def history_2d(m: int, n2: int, q: int, rows: int | None = None) -> History2D:
@@ -185,8 +195,8 @@ def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v,
     for i in range(q):
         f[i] = f_prev[i]  # the sliding pairs' starting directions (then the last iterate's)
     for _ in range(MU_ITERS):
-        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.unk, work.slot, work.J,
-                              work.r, work.x, work.piv) + 1  # fmt: skip
+        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.mask, work.cmask, work.cm, work.lu,
+                              work.piv, work.Sc, work.rhs, work.y, work.w, work.J, work.r, work.x, work.pl) + 1  # fmt: skip
         change = 0.0
         for i in range(q):
             j = partner[i]
@@ -288,8 +298,9 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
 def run_steps_2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  # fmt: skip
     """Advance one bridge ``w.shape[0]`` steps (see ``_steps2d``); the records as plain tuples.
     Returns 0.0, or NaN if the state is out of range at the end."""
-    return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist),
-                    Work2D(*work))  # fmt: skip
+    wk = Work2D(*work)
+    wk.cm[0] = -1  # the cache is the model's: a new call may follow another kernel's use of the rows
+    return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist), wk)
 
 
 @njit(cache=True, _nrt=False)
@@ -299,8 +310,9 @@ def _chunk_2d(lo, hi, t, mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, it
     H = History2D(*hist)
     h = History2D(H.Z[t], H.F[t], H.S[t], H.V[t], H.iters[t])
     Wk = Work2D(*work)
-    wk = Work2D(Wk.f[t], Wk.vhat[t], Wk.cap[t], Wk.zhat[t], Wk.unk[t], Wk.slot[t], Wk.J[t], Wk.r[t], Wk.x[t],
-                Wk.piv[t])  # fmt: skip
+    wk = Work2D(Wk.f[t], Wk.vhat[t], Wk.cap[t], Wk.zhat[t], Wk.mask[t], Wk.cmask[t], Wk.cm[t], Wk.lu[t], Wk.piv[t],
+                Wk.Sc[t], Wk.rhs[t], Wk.y[t], Wk.w[t], Wk.J[t], Wk.r[t], Wk.x[t], Wk.pl[t])  # fmt: skip
+    wk.cm[0] = -1
     bad = 0
     for b in range(lo, hi):
         r = _steps2d(m, z[b], f_prev[b], w_prev[b], status[b], v[b], lam[b], w[b], cap_mult[b], h, wk)

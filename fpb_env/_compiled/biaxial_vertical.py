@@ -68,6 +68,7 @@ def run_vertical_2d(mdl, U, z, f_prev, h_prev, w_prev, status, v, lam, w, cap_mu
             for j in range(q):
                 s += Dp[i, j] * tv[j]
             vhat[i] -= s
+        wk.cm[0] = -1  # D' changes every step: no stuck-set cache
         n_it = _balance(Dp, cap_mult[k], Wk[k], mumax[k], mumin[k], rate, partner, status, vhat, f_prev, f, v, lam, cap,
                         wk)  # fmt: skip
         for i in range(q):  # the column forces f + h = P (f - kappa u_hat)

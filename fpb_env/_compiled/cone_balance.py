@@ -2,8 +2,7 @@
 
 The 2-D counterpart of ``shear_balance.solve_box`` (which it leaves untouched). At step k the
 forces ``f`` [N] are unknown and the sliding velocities are linear in them, ``v = v_hat + D f``
-(``D`` symmetric positive definite, block diagonal over the two directions). Two kinds of
-element:
+(``D`` positive definite, block diagonal over the two directions). Two kinds of element:
 
 * a **scalar** element i (an abutment device, or a bearing axis of the uncoupled model):
   stuck (``v_i = 0``, ``|f_i| <= cap_i``) or sliding (``f_i = -cap_i sign(v_i)``), as in 1-D;
@@ -15,19 +14,24 @@ element:
 
 These are the optimality conditions of the convex problem ``min 1/2 f'Df + v_hat'f`` over the
 boxes and the discs (a second-order-cone program), whose solution is unique. The solution here
-is an active-set loop as in 1-D: with a guessed set of stuck elements, sliding scalars at
-``+-cap`` and sliding pairs on their circles, the stuck forces and the sliding directions solve
+is an active-set loop as in 1-D. With a guessed stuck set S (the rest R: sliding scalars at
+``+-cap``, sliding pairs on their circles) the stuck forces are eliminated,
 
-    v_i = 0                     (stuck i)
-    v_p + lam_p f_p = 0,        (sliding pair p: v_p antiparallel to f_p, lam_p = |v_p| / cap_p)
-    (|f_p|^2 - cap_p^2) / (2 cap_p) = 0,
+    f_S = -D_SS^-1 (v_hat_S + D_SR f_R),   v_R = w_R + Sc f_R,
+    w_R = v_hat_R - D_RS D_SS^-1 v_hat_S,  Sc = D_RR - D_RS D_SS^-1 D_SR (the Schur complement),
 
-linear but for the pairs, solved by Newton's method (the Jacobian ``[[D + diag(lam), F],
-[F'/cap, 0]]``, dense LU; converges quadratically from the previous step's direction). Then the
-violators move as in 1-D: a stuck element whose force leaves its box or disc slides, a sliding
-scalar whose velocity has turned sticks, a sliding pair with ``lam_p < 0`` (the friction would
-push along the velocity) sticks. Without any sliding pair the system is linear and one solve is
-exact, so a model with no transverse motion reproduces the 1-D solution to round-off. Units SI.
+with the LU of ``D_SS`` and ``Sc`` cached while the stuck set holds (across steps too: the 1-D
+cache idea; ``cm[0] = -1`` invalidates it, as a caller whose ``D`` changes must). Each sliding
+pair p then has one unknown, the angle ``phi_p`` of its force ``f_p = cap_p u_p``,
+``u_p = (cos phi_p, sin phi_p)``, and the residual ``t_p . v_p`` (``t_p`` the unit tangent): the
+velocity along the circle must vanish. Newton's method on the |L| angles (|L| <= the number of
+bearings) with the Jacobian ``cap_q t_p' Sc_pq t_q + delta_pq max(-u_p . v_p, 0)``, the gradient
+and (clipped) Hessian of the energy on the circles, positive definite, so each step descends;
+quadratic from the previous step's direction. A step of exactly zero leaves ``u_p`` exactly as it
+was, so a model with no transverse motion keeps its forces on the x axis and reproduces the 1-D
+solution to round-off. Then the violators move as in 1-D: a stuck element whose force leaves its
+box or disc slides, a sliding scalar whose velocity has turned sticks, a sliding pair whose
+velocity runs along its force (``u_p . v_p > 0``: the friction would push) sticks. Units SI.
 """
 
 from __future__ import annotations
@@ -35,18 +39,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .shear_balance import _lu_factor, _lu_solve
+
 MAX_PIVOTS = 200
 BLOCK_PIVOTS = 8
 NEWTON_ITERS = 40
-NEWTON_TOL = 1e-13  # relative residual of the Newton solve
+NEWTON_TOL = 1e-13  # tangential velocity, relative to the step's velocity scale
+MAX_TURN = 1.0  # [rad] the largest Newton step of an angle (a trust region far from the root)
 
 
 @njit(cache=True, inline="always")
-def _lu_solve_dense(J, m, r, x, piv):  # pragma: no cover
+def _dense_solve(J, m, r, x):  # pragma: no cover
     """Solve ``J[:m, :m] x = r`` by Gaussian elimination with partial pivoting (J and r are
-    overwritten; m is tiny: a few bearings)."""
-    for k in range(m):
-        piv[k] = k
+    overwritten; m is tiny: the sliding bearings)."""
     for k in range(m):
         p = k
         big = abs(J[k, k])
@@ -78,24 +83,46 @@ def _lu_solve_dense(J, m, r, x, piv):  # pragma: no cover
 
 
 @njit(cache=True, inline="always")
-def _velocities(vhat, D, f, v):  # pragma: no cover
-    q = vhat.size
-    for i in range(q):
-        s = vhat[i]
-        for j in range(q):
-            s += D[i, j] * f[j]
-        v[i] = s
+def _schur(D, mask, cm, lu, piv, Sc, rhs, y):  # pragma: no cover
+    """Factor ``D_SS`` (S = ``mask``) into ``lu, piv`` and form ``Sc = D_RR - D_RS D_SS^-1 D_SR``
+    (by element index, rows and columns of R only); ``cm[0] = |S|``."""
+    q = D.shape[0]
+    m = _lu_factor(D, mask, lu, piv)
+    cm[0] = m
+    for j in range(q):
+        if mask[j]:
+            continue
+        for a in range(m):
+            rhs[a] = D[piv[a], j]
+        _lu_solve(lu, piv, m, q, rhs, y)  # D_SS^-1 D_Sj
+        for i in range(q):
+            if mask[i]:
+                continue
+            s = D[i, j]
+            for a in range(m):
+                s -= D[i, piv[a]] * y[a]
+            Sc[i, j] = s
+
+
+@njit(cache=True, inline="always")
+def _sliding_velocity(Sc, mask, w, f, i):  # pragma: no cover
+    s = w[i]
+    for k in range(mask.size):
+        if not mask[k]:
+            s += Sc[i, k] * f[k]
+    return s
 
 
 @njit(cache=True)
-def solve_cone(vhat, D, cap, partner, status, f, v, lam, unk, slot, J, r, x, piv):
+def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, piv, Sc, rhs, y, w, J, r, x, pl):
     """Exact stick/slip forces of one step with coupled pairs (see the module doc).
 
     ``status``: 0 stuck, +1/-1 a sliding scalar at ``+-cap``, 1 a sliding pair (both entries);
     the warm start, updated. ``f`` on entry holds the previous forces (the sliding pairs'
-    starting directions), ``lam`` (q,) the pairs' multipliers (entry i of pair (i, j)), kept
-    between steps. Scratch: ``unk`` (2q,) int64, ``slot`` (q,) int64, ``J`` (2q, 2q), ``r``,
-    ``x`` (2q,), ``piv`` (2q,) int64. Returns the number of linear solves.
+    starting directions); ``lam`` (q,) receives each sliding pair's ``|v_p| / cap_p`` (entry i of
+    pair (i, j)). The cache of the stuck set: ``cmask`` (q,) bool, ``cm`` (1,) int64 (-1: empty),
+    ``lu`` (q, q), ``piv`` (2q,) int64, ``Sc`` (q, q). Scratch: ``mask`` (q,) bool, ``rhs``, ``y``,
+    ``w``, ``r``, ``x`` (q,), ``J`` (q, q), ``pl`` (q,) int64. Returns the number of linear solves.
     """
     q = vhat.size
     scale = 1e-3
@@ -103,92 +130,111 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, unk, slot, J, r, x, piv
         if abs(vhat[i]) > scale:
             scale = abs(vhat[i])
     eps_v = 1e-12 * scale
+    tol = NEWTON_TOL * scale
     solves = 0
     for it in range(MAX_PIVOTS):
-        # 1. the fixed forces and the unknowns: stuck entries, sliding-pair entries, then one
-        #    multiplier per sliding pair
-        m = 0
+        # 1. the stuck set, the fixed forces, the sliding pairs' starting points on their circles
+        n_l = 0
         for i in range(q):
-            slot[i] = -1
             if cap[i] <= 0.0:
                 status[i] = 1
+            mask[i] = status[i] == 0
             j = partner[i]
-            if status[i] == 0 or (j >= 0 and cap[i] > 0.0):
-                slot[i] = m
-                unk[m] = i
-                m += 1
-            else:
+            if mask[i]:
+                continue
+            if j < 0 or cap[i] <= 0.0:
                 f[i] = 0.0 if (j >= 0 or cap[i] <= 0.0) else status[i] * cap[i]
-        n_f = m
-        n_pairs = 0
-        for i in range(q):
-            j = partner[i]
-            if j > i and status[i] != 0 and cap[i] > 0.0:
-                # starting point on the circle: the previous direction (or the stuck force's)
-                a = np.sqrt(f[i] * f[i] + f[j] * f[j])
+            elif j > i:
+                a = np.sqrt(f[i] * f[i] + f[j] * f[j])  # the previous direction (or the stuck force's)
                 if a > 0.0:
                     f[i] *= cap[i] / a
                     f[j] *= cap[i] / a
                 else:
                     f[i] = cap[i]
                     f[j] = 0.0
-                if not lam[i] > 0.0:
-                    lam[i] = 0.0
-                unk[m] = -1 - i  # a multiplier: -1 - (the pair's first index)
-                m += 1
-                n_pairs += 1
-        # 2. Newton on the stuck forces and the sliding pairs (one exact solve when linear)
-        for _nt in range(NEWTON_ITERS if n_pairs > 0 else 1):
-            _velocities(vhat, D, f, v)
-            res = 0.0
-            for a in range(n_f):
-                i = unk[a]
-                r[a] = -v[i]
-                j = partner[i]
-                if j >= 0 and status[i] != 0:
-                    p = i if i < j else j
-                    r[a] -= lam[p] * f[i]
-                res = max(res, abs(r[a]))
-            cres = 0.0
-            for a in range(n_f, m):
-                p = -1 - unk[a]
-                j = partner[p]
-                r[a] = -(f[p] * f[p] + f[j] * f[j] - cap[p] * cap[p]) / (2.0 * cap[p])
-                cres = max(cres, abs(r[a]) / cap[p])
-            if n_pairs > 0 and _nt > 0 and res <= NEWTON_TOL * scale and cres <= NEWTON_TOL:
+                pl[n_l] = i
+                n_l += 1
+        # 2. D_SS's LU and the Schur complement, reused while the stuck set holds
+        same = cm[0] >= 0
+        for i in range(q if same else 0):
+            if cmask[i] != mask[i]:
+                same = False
                 break
-            for a in range(m):
-                for b in range(m):
-                    J[a, b] = 0.0
-            for a in range(n_f):
-                i = unk[a]
-                for b in range(n_f):
-                    J[a, b] = D[i, unk[b]]
-            for a in range(n_f, m):
-                p = -1 - unk[a]
-                j = partner[p]
-                ap, aj = slot[p], slot[j]
-                J[ap, ap] += lam[p]
-                J[aj, aj] += lam[p]
-                J[ap, a] = f[p]
-                J[aj, a] = f[j]
-                J[a, ap] = f[p] / cap[p]
-                J[a, aj] = f[j] / cap[p]
-            _lu_solve_dense(J, m, r, x, piv)
+        if not same:
+            _schur(D, mask, cm, lu, piv, Sc, rhs, y)
+            for i in range(q):
+                cmask[i] = mask[i]
+        m = cm[0]
+        for a in range(m):
+            rhs[a] = vhat[piv[a]]
+        _lu_solve(lu, piv, m, q, rhs, y)  # D_SS^-1 v_hat_S
+        solves += 1
+        for i in range(q):
+            if not mask[i]:
+                s = vhat[i]
+                for a in range(m):
+                    s -= D[i, piv[a]] * y[a]
+                w[i] = s
+        # 3. Newton on the sliding pairs' angles
+        for _nt in range(NEWTON_ITERS if n_l > 0 else 0):
+            res = 0.0
+            for a in range(n_l):
+                i = pl[a]
+                j = partner[i]
+                vi = _sliding_velocity(Sc, mask, w, f, i)
+                vj = _sliding_velocity(Sc, mask, w, f, j)
+                v[i] = vi
+                v[j] = vj
+                r[a] = -(f[i] * vj - f[j] * vi) / cap[i]  # -t . v, t = (-u_y, u_x)
+                res = max(res, abs(r[a]))
+            if res <= tol:
+                break
+            for a in range(n_l):
+                i = pl[a]
+                ti, tj = -f[partner[i]] / cap[i], f[i] / cap[i]
+                for b in range(n_l):
+                    k = pl[b]
+                    l = partner[k]
+                    tk, tl = -f[l] / cap[k], f[k] / cap[k]
+                    j = partner[i]
+                    J[a, b] = cap[k] * (ti * (Sc[i, k] * tk + Sc[i, l] * tl) + tj * (Sc[j, k] * tk + Sc[j, l] * tl))
+                j = partner[i]
+                J[a, a] += max(-(f[i] * v[i] + f[j] * v[j]) / cap[i], 0.0)
+            _dense_solve(J, n_l, r, x)
             solves += 1
-            for a in range(n_f):
-                f[unk[a]] += x[a]
-            for a in range(n_f, m):
-                lam[-1 - unk[a]] += x[a]
-        for i in range(q):  # back onto the circles exactly (Newton leaves round-off)
+            big = 0.0
+            for a in range(n_l):
+                big = max(big, abs(x[a]))
+            shrink = MAX_TURN / big if big > MAX_TURN else 1.0
+            for a in range(n_l):
+                i = pl[a]
+                j = partner[i]
+                d = x[a] * shrink
+                if d != 0.0:
+                    c, s = np.cos(d), np.sin(d)
+                    fi, fj = f[i], f[j]
+                    f[i] = c * fi - s * fj
+                    f[j] = s * fi + c * fj
+        for a in range(n_l):  # back onto the circles exactly (the rotations leave round-off)
+            i = pl[a]
             j = partner[i]
-            if j > i and status[i] != 0 and cap[i] > 0.0:
-                a = np.sqrt(f[i] * f[i] + f[j] * f[j])
-                if a > 0.0:
-                    f[i] *= cap[i] / a
-                    f[j] *= cap[i] / a
-        _velocities(vhat, D, f, v)
-        # 3. violations, as solve_box: block pivots first, then the least index only
+            s = np.sqrt(f[i] * f[i] + f[j] * f[j])
+            f[i] *= cap[i] / s
+            f[j] *= cap[i] / s
+        # 4. the stuck forces and the sliding velocities
+        for a in range(m):
+            i = piv[a]
+            s = -vhat[i]
+            for j in range(q):
+                if not mask[j]:
+                    s -= D[i, j] * f[j]
+            rhs[a] = s
+        _lu_solve(lu, piv, m, q, rhs, y)
+        for a in range(m):
+            f[piv[a]] = y[a]
+        for i in range(q):
+            v[i] = 0.0 if mask[i] else _sliding_velocity(Sc, mask, w, f, i)
+        # 5. violations, as solve_box: block pivots first, then the least index only
         first = -1
         for i in range(q):
             j = partner[i]
@@ -202,6 +248,7 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, unk, slot, J, r, x, piv
                     bad = abs(f[i]) > cap[i] * (1.0 + 1e-12)
             elif cap[i] > 0.0:
                 if j >= 0:
+                    lam[i] = -(f[i] * v[i] + f[j] * v[j]) / (cap[i] * cap[i])
                     bad = -lam[i] * cap[i] > eps_v
                 else:
                     bad = status[i] * v[i] > eps_v
@@ -209,17 +256,14 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, unk, slot, J, r, x, piv
                 if first < 0:
                     first = i
                 if it < BLOCK_PIVOTS or i == first:
-                    _flip(i, j, status, f, v, lam, cap)
+                    _flip(i, j, status, f, lam)
         if first < 0:
-            for i in range(q):
-                if status[i] == 0:
-                    v[i] = 0.0
             return solves
     return solves
 
 
 @njit(cache=True, inline="always")
-def _flip(i, j, status, f, v, lam, cap):  # pragma: no cover
+def _flip(i, j, status, f, lam):  # pragma: no cover
     """Move element i (and its partner j >= 0) between stuck and sliding."""
     if status[i] == 0:
         status[i] = 1 if (j >= 0 or f[i] > 0.0) else -1
