@@ -46,6 +46,7 @@ BLOCK_PIVOTS = 8
 NEWTON_ITERS = 40
 NEWTON_TOL = 1e-13  # tangential velocity, relative to the step's velocity scale
 MAX_TURN = 1.0  # [rad] the largest Newton step of an angle (a trust region far from the root)
+DONE_TURN = 1e-9  # [rad] a Newton step this small ends the iteration (quadratic: the next is ~1e-18)
 
 
 @njit(cache=True, inline="always")
@@ -215,6 +216,8 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
                     fi, fj = f[i], f[j]
                     f[i] = c * fi - s * fj
                     f[j] = s * fi + c * fj
+            if big <= DONE_TURN:
+                break
         for a in range(n_l):  # back onto the circles exactly (the rotations leave round-off)
             i = pl[a]
             j = partner[i]
