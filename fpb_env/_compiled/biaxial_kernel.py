@@ -55,7 +55,9 @@ class StepModel2D(NamedTuple):
     rate: np.ndarray  # [s/m]
     partner: np.ndarray  # (q,) int64, -1 for a scalar element
     # the direction block of element j: its columns of B0, B1 are nonzero only at the entries
-    # lo[j] ... lo[j] + nd[j] - 1 of each half of the state, its rows of Cv and K there too
+    # lo[j] ... lo[j] + nd[j] - 1 of each half of the state, its rows of Cv and K there too. The
+    # step's loops run over whole rows all the same: contiguous full-length loops (as kernel's)
+    # were 1.8x faster than the block loops on the all-stuck steps of the device bridge.
     lo: np.ndarray  # (q,) int64: 0 (longitudinal) or n_x (transverse)
     nd: np.ndarray  # (q,) int64: n_x or n_y
 
@@ -150,21 +152,20 @@ def _predict(mdl, z, fcol, wx0, wy0, wx, wy, zhat):  # pragma: no cover
             zhat[i] = s
     for i in range(N):
         zhat[i] += E0x[i] * wx0 + E1x[i] * wx + E0y[i] * wy0 + E1y[i] * wy
-    for j in range(fcol.size):  # over the element's own direction block only (the rest is zero)
+    for j in range(fcol.size):  # B0 is stored transposed: contiguous inner loops
         fj = fcol[j]
-        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+        for i in range(N):
             zhat[i] += B0[j, i] * fj
-            zhat[n + i] += B0[j, n + i] * fj
 
 
 @njit(inline="always")
 def _velocity_part(mdl, zhat, offset, out):  # pragma: no cover
     """``out = Cv zhat[offset:offset + n]``: the columns' velocities (``offset = n``) or, with
-    the same rows, their displacements (``offset = 0``), over each element's direction block."""
+    the same rows, their displacements (``offset = 0``)."""
     Cv = mdl.Cv
     for i in range(out.size):
         s = 0.0
-        for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
+        for j in range(Cv.shape[1]):
             s += Cv[i, j] * zhat[offset + j]
         out[i] = s
 
@@ -179,9 +180,8 @@ def _update(mdl, zhat, fcol, z):  # pragma: no cover
         z[i] = zhat[i]
     for j in range(fcol.size):
         fj = fcol[j]
-        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+        for i in range(N):
             z[i] += B1[j, i] * fj
-            z[n + i] += B1[j, n + i] * fj
 
 
 @njit(inline="always")
@@ -254,7 +254,7 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
         if stuck:  # all stuck before: try all stuck now, f = K z_hat within every box and disc
             for i in range(q):
                 s = 0.0
-                for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
+                for j in range(n):
                     s += K[i, j] * zhat[n + j]
                 f[i] = s
             for i in range(q):
