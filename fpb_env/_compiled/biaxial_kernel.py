@@ -174,7 +174,6 @@ def _velocity_part(mdl, zhat, offset, out):  # pragma: no cover
 def _update(mdl, zhat, fcol, z):  # pragma: no cover
     """``z = z_hat + B1 fcol`` (eq. 15's end-of-step forces)."""
     N = z.size
-    n = N // 2
     B1 = mdl.B1
     for i in range(N):
         z[i] = zhat[i]
@@ -195,8 +194,9 @@ def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v,
     for i in range(q):
         f[i] = f_prev[i]  # the sliding pairs' starting directions (then the last iterate's)
     for _ in range(MU_ITERS):
-        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.mask, work.cmask, work.cm, work.lu,
-                              work.piv, work.Sc, work.rhs, work.y, work.w, work.J, work.r, work.x, work.pl) + 1  # fmt: skip
+        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.mask, work.cmask, work.cm,
+                              work.lu, work.piv, work.Sc, work.rhs, work.y, work.w, work.J, work.r, work.x,
+                              work.pl) + 1  # fmt: skip
         change = 0.0
         for i in range(q):
             j = partner[i]
