@@ -24,11 +24,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .cone_balance import solve_cone
+from .cone_balance import NEWTON_ITERS, solve_cone
 from .layout import MODAL, STATE_LIMIT
 from .shear_balance import MU_ITERS, MU_TOL
 
 _solve_cone_i = njit(inline="always")(solve_cone.py_func)
+INEXACT_ABOVE = 1e-6  # a relative change of the capacities above which the angles' solve may be inexact
 
 
 class StepModel2D(NamedTuple):
@@ -82,6 +83,7 @@ class Work2D(NamedTuple):
     r: np.ndarray  # (q,)
     x: np.ndarray  # (q,)
     pl: np.ndarray  # (q,) int64
+    ok: np.ndarray  # (1,) int64
 
 
 class History2D(NamedTuple):
@@ -104,7 +106,7 @@ def work_2d(q: int, n2: int, rows: int | None = None) -> Work2D:
 
     return Work2D(z(q), z(q), z(q), z(n2), z(qq, dtype=np.bool_), z(qq, dtype=np.bool_),
                   np.full((*lead, 1), -1, dtype=np.int64), z(qq, qq), z(2 * qq, dtype=np.int64), z(qq, qq), z(qq),
-                  z(qq), z(qq), z(qq, qq), z(qq), z(qq), z(qq, dtype=np.int64))  # fmt: skip
+                  z(qq), z(qq), z(qq, qq), z(qq), z(qq), z(qq, dtype=np.int64), z(1, dtype=np.int64))  # fmt: skip
 
 
 def history_2d(m: int, n2: int, q: int, rows: int | None = None) -> History2D:
@@ -193,10 +195,11 @@ def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v,
     _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap)
     for i in range(q):
         f[i] = f_prev[i]  # the sliding pairs' starting directions (then the last iterate's)
+    newton = NEWTON_ITERS
     for _ in range(MU_ITERS):
         n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.mask, work.cmask, work.cm,
                               work.lu, work.piv, work.Sc, work.rhs, work.y, work.w, work.J, work.r, work.x,
-                              work.pl) + 1  # fmt: skip
+                              work.pl, newton, work.ok) + 1  # fmt: skip
         change = 0.0
         for i in range(q):
             j = partner[i]
@@ -220,8 +223,11 @@ def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v,
                 cap[i] = c[i] * W[i] * mu_min[i]
             if j >= 0:
                 cap[j] = cap[i]
-        if change <= MU_TOL:
+        if change <= MU_TOL and work.ok[0] == 1:
             break
+        # while the capacities still move, one Newton step of the angles per round (they follow the
+        # capacities); converged again once the capacities nearly are, so the last round is exact
+        newton = 1 if change > INEXACT_ABOVE else NEWTON_ITERS
     return n_it
 
 
@@ -311,7 +317,7 @@ def _chunk_2d(lo, hi, t, mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, it
     h = History2D(H.Z[t], H.F[t], H.S[t], H.V[t], H.iters[t])
     Wk = Work2D(*work)
     wk = Work2D(Wk.f[t], Wk.vhat[t], Wk.cap[t], Wk.zhat[t], Wk.mask[t], Wk.cmask[t], Wk.cm[t], Wk.lu[t], Wk.piv[t],
-                Wk.Sc[t], Wk.rhs[t], Wk.y[t], Wk.w[t], Wk.J[t], Wk.r[t], Wk.x[t], Wk.pl[t])  # fmt: skip
+                Wk.Sc[t], Wk.rhs[t], Wk.y[t], Wk.w[t], Wk.J[t], Wk.r[t], Wk.x[t], Wk.pl[t], Wk.ok[t])  # fmt: skip
     wk.cm[0] = -1
     bad = 0
     for b in range(lo, hi):

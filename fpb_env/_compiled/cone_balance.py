@@ -115,7 +115,8 @@ def _sliding_velocity(Sc, mask, w, f, i):  # pragma: no cover
 
 
 @njit(cache=True)
-def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, piv, Sc, rhs, y, w, J, r, x, pl):
+def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, piv, Sc, rhs, y, w, J, r, x, pl,
+               newton_max, ok):
     """Exact stick/slip forces of one step with coupled pairs (see the module doc).
 
     ``status``: 0 stuck, +1/-1 a sliding scalar at ``+-cap``, 1 a sliding pair (both entries);
@@ -123,7 +124,9 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
     starting directions); ``lam`` (q,) receives each sliding pair's ``|v_p| / cap_p`` (entry i of
     pair (i, j)). The cache of the stuck set: ``cmask`` (q,) bool, ``cm`` (1,) int64 (-1: empty),
     ``lu`` (q, q), ``piv`` (2q,) int64, ``Sc`` (q, q). Scratch: ``mask`` (q,) bool, ``rhs``, ``y``,
-    ``w``, ``r``, ``x`` (q,), ``J`` (q, q), ``pl`` (q,) int64. Returns the number of linear solves.
+    ``w``, ``r``, ``x`` (q,), ``J`` (q, q), ``pl`` (q,) int64. At most ``newton_max`` Newton steps
+    per active set; ``ok[0]`` ends 1 if the last set's angles converged, else 0 (an inexact solve:
+    ``_balance``'s early capacity rounds). Returns the number of linear solves.
     """
     q = vhat.size
     scale = 1e-3
@@ -177,7 +180,8 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
                     s -= D[i, piv[a]] * y[a]
                 w[i] = s
         # 3. Newton on the sliding pairs' angles
-        for _nt in range(NEWTON_ITERS if n_l > 0 else 0):
+        ok[0] = 0 if n_l > 0 else 1
+        for _nt in range(newton_max if n_l > 0 else 0):
             res = 0.0
             for a in range(n_l):
                 i = pl[a]
@@ -189,6 +193,7 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
                 r[a] = -(f[i] * vj - f[j] * vi) / cap[i]  # -t . v, t = (-u_y, u_x)
                 res = max(res, abs(r[a]))
             if res <= tol:
+                ok[0] = 1
                 break
             for a in range(n_l):
                 i = pl[a]
@@ -217,6 +222,7 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
                     f[i] = c * fi - s * fj
                     f[j] = s * fi + c * fj
             if big <= DONE_TURN:
+                ok[0] = 1
                 break
         for a in range(n_l):  # back onto the circles exactly (the rotations leave round-off)
             i = pl[a]
