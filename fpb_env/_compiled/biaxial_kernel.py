@@ -188,8 +188,11 @@ def _update(mdl, zhat, fcol, z):  # pragma: no cover
 @njit(inline="always")
 def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v, lam, cap, work):  # pragma: no cover
     """The shear balance of one step: ``solve_cone`` with the velocity-dependent capacities
-    ``c W mu(|v|)`` iterated to ``MU_TOL`` (each update the 1-D kernel's Newton step). ``f`` ends
-    with the forces, ``v`` the sliding velocities; returns the solver count."""
+    ``c W mu(|v|)`` iterated to ``MU_TOL`` (each update the 1-D kernel's Newton step, and its
+    convergence test, with the last round's sliding directions solved exactly: the rounds whose
+    capacities still move by more than ``INEXACT_ABOVE`` take one Newton step of the angles). ``f``
+    ends with the forces, ``v`` the sliding velocities; ``work`` holds the stuck set's cache between
+    steps (``solve_cone``). Returns the solver count."""
     q = W.size
     n_it = 0
     _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap)
