@@ -24,11 +24,12 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from .cone_balance import solve_cone
+from .cone_balance import NEWTON_ITERS, solve_cone
 from .layout import MODAL, STATE_LIMIT
 from .shear_balance import MU_ITERS, MU_TOL
 
 _solve_cone_i = njit(inline="always")(solve_cone.py_func)
+INEXACT_ABOVE = 1e-6  # a relative change of the capacities above which the angles' solve may be inexact
 
 
 class StepModel2D(NamedTuple):
@@ -55,24 +56,34 @@ class StepModel2D(NamedTuple):
     rate: np.ndarray  # [s/m]
     partner: np.ndarray  # (q,) int64, -1 for a scalar element
     # the direction block of element j: its columns of B0, B1 are nonzero only at the entries
-    # lo[j] ... lo[j] + nd[j] - 1 of each half of the state, its rows of Cv and K there too
+    # lo[j] ... lo[j] + nd[j] - 1 of each half of the state, its rows of Cv and K there too. The
+    # step's loops run over whole rows all the same: contiguous full-length loops (as kernel's)
+    # were 1.8x faster than the block loops on the all-stuck steps of the device bridge.
     lo: np.ndarray  # (q,) int64: 0 (longitudinal) or n_x (transverse)
     nd: np.ndarray  # (q,) int64: n_x or n_y
 
 
 class Work2D(NamedTuple):
-    """Scratch of one step (one row per thread in the batch)."""
+    """Scratch of one step and the stuck set's cache (one row per thread in the batch)."""
 
     f: np.ndarray  # (q,)
     vhat: np.ndarray  # (q,)
     cap: np.ndarray  # (q,)
     zhat: np.ndarray  # (2n,)
-    unk: np.ndarray  # (2q,) int64
-    slot: np.ndarray  # (q,) int64
-    J: np.ndarray  # (2q, 2q)
-    r: np.ndarray  # (2q,)
-    x: np.ndarray  # (2q,)
+    mask: np.ndarray  # (q,) bool
+    cmask: np.ndarray  # (q,) bool: the cached stuck set
+    cm: np.ndarray  # (1,) int64: its size, -1 when the cache is empty
+    lu: np.ndarray  # (q, q) the LU of D_SS
     piv: np.ndarray  # (2q,) int64
+    Sc: np.ndarray  # (q, q) the Schur complement over the rest
+    rhs: np.ndarray  # (q,)
+    y: np.ndarray  # (q,)
+    w: np.ndarray  # (q,)
+    J: np.ndarray  # (q, q)
+    r: np.ndarray  # (q,)
+    x: np.ndarray  # (q,)
+    pl: np.ndarray  # (q,) int64
+    ok: np.ndarray  # (1,) int64
 
 
 class History2D(NamedTuple):
@@ -86,13 +97,16 @@ class History2D(NamedTuple):
 
 
 def work_2d(q: int, n2: int, rows: int | None = None) -> Work2D:
-    """Scratch of ``_steps2d`` (``rows`` rows for the batch)."""
+    """Scratch of ``_steps2d`` (``rows`` rows for the batch), the cache empty."""
     lead = () if rows is None else (rows,)
     qq = max(q, 1)
-    return Work2D(np.zeros((*lead, q)), np.zeros((*lead, q)), np.zeros((*lead, q)), np.zeros((*lead, n2)),
-                  np.zeros((*lead, 2 * qq), dtype=np.int64), np.zeros((*lead, qq), dtype=np.int64),
-                  np.zeros((*lead, 2 * qq, 2 * qq)), np.zeros((*lead, 2 * qq)), np.zeros((*lead, 2 * qq)),
-                  np.zeros((*lead, 2 * qq), dtype=np.int64))  # fmt: skip
+
+    def z(*shape, dtype=np.float64):
+        return np.zeros((*lead, *shape), dtype=dtype)
+
+    return Work2D(z(q), z(q), z(q), z(n2), z(qq, dtype=np.bool_), z(qq, dtype=np.bool_),
+                  np.full((*lead, 1), -1, dtype=np.int64), z(qq, qq), z(2 * qq, dtype=np.int64), z(qq, qq), z(qq),
+                  z(qq), z(qq), z(qq, qq), z(qq), z(qq), z(qq, dtype=np.int64), z(1, dtype=np.int64))  # fmt: skip
 
 
 def history_2d(m: int, n2: int, q: int, rows: int | None = None) -> History2D:
@@ -140,21 +154,20 @@ def _predict(mdl, z, fcol, wx0, wy0, wx, wy, zhat):  # pragma: no cover
             zhat[i] = s
     for i in range(N):
         zhat[i] += E0x[i] * wx0 + E1x[i] * wx + E0y[i] * wy0 + E1y[i] * wy
-    for j in range(fcol.size):  # over the element's own direction block only (the rest is zero)
+    for j in range(fcol.size):  # B0 is stored transposed: contiguous inner loops
         fj = fcol[j]
-        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+        for i in range(N):
             zhat[i] += B0[j, i] * fj
-            zhat[n + i] += B0[j, n + i] * fj
 
 
 @njit(inline="always")
 def _velocity_part(mdl, zhat, offset, out):  # pragma: no cover
     """``out = Cv zhat[offset:offset + n]``: the columns' velocities (``offset = n``) or, with
-    the same rows, their displacements (``offset = 0``), over each element's direction block."""
+    the same rows, their displacements (``offset = 0``)."""
     Cv = mdl.Cv
     for i in range(out.size):
         s = 0.0
-        for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
+        for j in range(Cv.shape[1]):
             s += Cv[i, j] * zhat[offset + j]
         out[i] = s
 
@@ -163,30 +176,33 @@ def _velocity_part(mdl, zhat, offset, out):  # pragma: no cover
 def _update(mdl, zhat, fcol, z):  # pragma: no cover
     """``z = z_hat + B1 fcol`` (eq. 15's end-of-step forces)."""
     N = z.size
-    n = N // 2
     B1 = mdl.B1
     for i in range(N):
         z[i] = zhat[i]
     for j in range(fcol.size):
         fj = fcol[j]
-        for i in range(mdl.lo[j], mdl.lo[j] + mdl.nd[j]):
+        for i in range(N):
             z[i] += B1[j, i] * fj
-            z[n + i] += B1[j, n + i] * fj
 
 
 @njit(inline="always")
 def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v, lam, cap, work):  # pragma: no cover
     """The shear balance of one step: ``solve_cone`` with the velocity-dependent capacities
-    ``c W mu(|v|)`` iterated to ``MU_TOL`` (each update the 1-D kernel's Newton step). ``f`` ends
-    with the forces, ``v`` the sliding velocities; returns the solver count."""
+    ``c W mu(|v|)`` iterated to ``MU_TOL`` (each update the 1-D kernel's Newton step, and its
+    convergence test, with the last round's sliding directions solved exactly: the rounds whose
+    capacities still move by more than ``INEXACT_ABOVE`` take one Newton step of the angles). ``f``
+    ends with the forces, ``v`` the sliding velocities; ``work`` holds the stuck set's cache between
+    steps (``solve_cone``). Returns the solver count."""
     q = W.size
     n_it = 0
     _capacities(c, W, mu_max, mu_min, rate, partner, status, v, cap)
     for i in range(q):
         f[i] = f_prev[i]  # the sliding pairs' starting directions (then the last iterate's)
+    newton = NEWTON_ITERS
     for _ in range(MU_ITERS):
-        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.unk, work.slot, work.J,
-                              work.r, work.x, work.piv) + 1  # fmt: skip
+        n_it += _solve_cone_i(vhat, D, cap, partner, status, f, v, lam, work.mask, work.cmask, work.cm,
+                              work.lu, work.piv, work.Sc, work.rhs, work.y, work.w, work.J, work.r, work.x,
+                              work.pl, newton, work.ok) + 1  # fmt: skip
         change = 0.0
         for i in range(q):
             j = partner[i]
@@ -210,8 +226,11 @@ def _balance(D, c, W, mu_max, mu_min, rate, partner, status, vhat, f_prev, f, v,
                 cap[i] = c[i] * W[i] * mu_min[i]
             if j >= 0:
                 cap[j] = cap[i]
-        if change <= MU_TOL:
+        if change <= MU_TOL and work.ok[0] == 1:
             break
+        # while the capacities still move, one Newton step of the angles per round (they follow the
+        # capacities); converged again once the capacities nearly are, so the last round is exact
+        newton = 1 if change > INEXACT_ABOVE else NEWTON_ITERS
     return n_it
 
 
@@ -244,7 +263,7 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
         if stuck:  # all stuck before: try all stuck now, f = K z_hat within every box and disc
             for i in range(q):
                 s = 0.0
-                for j in range(mdl.lo[i], mdl.lo[i] + mdl.nd[i]):
+                for j in range(n):
                     s += K[i, j] * zhat[n + j]
                 f[i] = s
             for i in range(q):
@@ -288,8 +307,9 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
 def run_steps_2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  # fmt: skip
     """Advance one bridge ``w.shape[0]`` steps (see ``_steps2d``); the records as plain tuples.
     Returns 0.0, or NaN if the state is out of range at the end."""
-    return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist),
-                    Work2D(*work))  # fmt: skip
+    wk = Work2D(*work)
+    wk.cm[0] = -1  # the cache is the model's: a new call may follow another kernel's use of the rows
+    return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist), wk)
 
 
 @njit(cache=True, _nrt=False)
@@ -299,8 +319,9 @@ def _chunk_2d(lo, hi, t, mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, it
     H = History2D(*hist)
     h = History2D(H.Z[t], H.F[t], H.S[t], H.V[t], H.iters[t])
     Wk = Work2D(*work)
-    wk = Work2D(Wk.f[t], Wk.vhat[t], Wk.cap[t], Wk.zhat[t], Wk.unk[t], Wk.slot[t], Wk.J[t], Wk.r[t], Wk.x[t],
-                Wk.piv[t])  # fmt: skip
+    wk = Work2D(Wk.f[t], Wk.vhat[t], Wk.cap[t], Wk.zhat[t], Wk.mask[t], Wk.cmask[t], Wk.cm[t], Wk.lu[t], Wk.piv[t],
+                Wk.Sc[t], Wk.rhs[t], Wk.y[t], Wk.w[t], Wk.J[t], Wk.r[t], Wk.x[t], Wk.pl[t], Wk.ok[t])  # fmt: skip
+    wk.cm[0] = -1
     bad = 0
     for b in range(lo, hi):
         r = _steps2d(m, z[b], f_prev[b], w_prev[b], status[b], v[b], lam[b], w[b], cap_mult[b], h, wk)
