@@ -154,14 +154,17 @@ def _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, wo
     return w_prev if bad == 0.0 else np.nan
 
 @njit(inline="always")
-def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
-    """The stepping core: ``_steps_plain`` (above), or ``held_core._steps_held`` for a model with
-    hinge holds (``mdl.Hx`` not empty: the same step with the stuck hinge sliders held,
-    ``hinge_hold``). Two loops, not one with a branch inside: the branch in the loop cost every
-    bridge without hinges 40-50 % of its speed (measured, ``scripts/bench_simulator.py``)."""
-    if mdl.Hx.size > 0:
-        return _steps_held(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
-    return _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
+def _steps(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
+    """The stepping core: ``_steps_plain`` (above) for ``held`` None, a model without hinge
+    holds, or ``held_core._steps_held`` for ``layout.HELD`` (``mdl.Hx`` not empty: the same step
+    with the stuck hinge sliders held, ``hinge_hold``). Two loops, not one with a branch inside:
+    the branch in the loop cost every bridge without hinges 40-50 % of its speed (measured,
+    ``scripts/bench_simulator.py``). Numba prunes the branch by the type of ``held`` (``none``
+    or ``Literal[bool](True)``, an argument of each entry point) before typing, so an entry point
+    compiles only one of the loops."""
+    if held is None:
+        return _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
+    return _steps_held(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
 
 
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
@@ -194,23 +197,23 @@ def hist_row(hist, t):  # pragma: no cover
 # (``StepModel(*mdl)``: free): numba's dispatcher types a plain tuple in C, a NamedTuple in
 # Python, about 1.5 us more per record and call.
 @njit(cache=True, _nrt=False)
-def run_steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
+def run_steps(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
     ``status`` and the sliding velocities ``v``).
 
-    ``mdl`` is the ``StepModel``; ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the
-    multipliers; the rows of the ``History`` ``hist`` receive the states, forces, status, sliding
-    velocities and solver counts; ``cache`` is the bridge's ``SolverCache``, ``work`` its
-    ``SolverWork`` (the records as plain tuples). Returns the last ag (the next call's
-    ``w_prev``), or NaN if the state is out of range at the end.
+    ``mdl`` is the ``StepModel``, ``held`` its hold flag (``layout.hold_flag``); ``w[k]`` is ag at
+    the end of step k, ``cap_mult[k]`` the multipliers; the rows of the ``History`` ``hist`` receive
+    the states, forces, status, sliding velocities and solver counts; ``cache`` is the bridge's
+    ``SolverCache``, ``work`` its ``SolverWork`` (the records as plain tuples). Returns the last ag
+    (the next call's ``w_prev``), or NaN if the state is out of range at the end.
     """
-    return _steps(StepModel(*mdl), z, f_prev, w_prev, status, v, w, cap_mult, History(*hist),
+    return _steps(StepModel(*mdl), held, z, f_prev, w_prev, status, v, w, cap_mult, History(*hist),
                   SolverCache(*cache), SolverWork(*work))  # fmt: skip
 
 
 @njit(cache=True, _nrt=False)
-def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist,
-                 work):  # fmt: skip  # pragma: no cover
+def _batch_chunk(lo, hi, t, mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache,
+                 hist, work):  # fmt: skip  # pragma: no cover
     """Bridges ``lo ... hi - 1`` of ``run_batch`` with the work rows ``t``."""
     m = StepModel(*mdl)
     c = SolverCache(*cache)
@@ -219,7 +222,7 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
     its = h.iters
     bad = 0
     for b in range(lo, hi):
-        wb = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+        wb = _steps(m, held, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
                     cache_row(c, b), wk)  # fmt: skip
         w_prev[b] = wb
         if wb != wb:  # NaN: out of range
@@ -232,22 +235,23 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
 
 
 @njit(cache=True, parallel=True)
-def run_batch(mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_chunks, hist,
+def run_batch(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_chunks, hist,
               work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
 
-    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is out of range
-    at the end), ``status[b]``, ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers
-    ``cap_mult[b, k]``, LU cache row ``b`` of ``cache``; ``iters[b]`` sums the solver counts.
-    The bridges are split into ``n_chunks`` contiguous chunks (one per thread), chunk ``c``
-    using row ``c * CHUNK_STRIDE`` of the ``History`` rows ``hist`` (each ``(rows, >=
-    w.shape[1], ...)``) and of the ``SolverWork`` rows ``work``. Only the final state is kept.
-    The records (``StepModel``, ``SolverCache``, ``History``, ``SolverWork``) as plain tuples.
-    Returns the number of bridges whose state is out of range.
+    ``held`` is the model's hold flag (``layout.hold_flag``). Per bridge b: state ``z[b]``,
+    ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is out of range at the end), ``status[b]``,
+    ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers ``cap_mult[b, k]``, LU cache row ``b``
+    of ``cache``; ``iters[b]`` sums the solver counts. The bridges are split into ``n_chunks``
+    contiguous chunks (one per thread), chunk ``c`` using row ``c * CHUNK_STRIDE`` of the
+    ``History`` rows ``hist`` (each ``(rows, >= w.shape[1], ...)``) and of the ``SolverWork`` rows
+    ``work``. Only the final state is kept. The records (``StepModel``, ``SolverCache``,
+    ``History``, ``SolverWork``) as plain tuples. Returns the number of bridges whose state is out
+    of range.
     """
     nb = z.shape[0]
     bad = 0
     for c in prange(n_chunks):
-        bad += _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev,
-                     w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip
+        bad += _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, held, z,
+                            f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip
     return bad

@@ -38,6 +38,8 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 import numpy as np
+from numba import types
+from numba.extending import typeof_impl
 
 # --- a control step's ``out`` row (env_kernels._measure writes it, every reader indexes it) ---
 OUT_SHEAR = 0  # max pier base shear of the step [kN]
@@ -309,6 +311,39 @@ class MeasureRows(NamedTuple):
     Fp: np.ndarray  # (h, q + 1)
     Fs: np.ndarray
     Fg: np.ndarray  # (h, h)
+
+
+class _Held:
+    """The type of :data:`HELD` (one instance)."""
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        return "HELD"
+
+    def __reduce__(self) -> str:
+        return "HELD"  # unpickled as this module's HELD
+
+
+#: the ``held`` argument of the stepping entry points (``kernel.run_steps``, ``run_batch``,
+#: ``ref_kernel``, ``vec_kernel``) for a model with hinge holds; None without. Numba types it as
+#: ``Literal[bool](True)`` (``_typeof_held``) and None as ``none``, and prunes ``kernel._steps``'
+#: ``if held is None`` on that type before typing, so each entry point compiles only the loop its
+#: model needs: compiling both in every kernel had made the first call 2-3x slower (issue 20).
+#: Any other ``held`` (``True``) compiles both loops and picks one per call: slower to compile,
+#: the same results.
+HELD = _Held()
+
+
+@typeof_impl.register(_Held)
+def _typeof_held(val: _Held, c: Any) -> types.BooleanLiteral:
+    return types.literal(True)
+
+
+def hold_flag(holds: int) -> _Held | None:
+    """The ``held`` argument of the stepping entry points for a model with ``holds`` hinge holds
+    (``Stepper.holds``): :data:`HELD` or None."""
+    return HELD if holds > 0 else None
 
 
 def plain(record: tuple) -> tuple:

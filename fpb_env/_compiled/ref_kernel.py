@@ -29,8 +29,8 @@ from .layout import History, SolverCache, SolverWork, StepModel
 
 
 @njit(cache=True, _nrt=False, nogil=True)
-def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, status, v, capb,
-               cache, hist, work):  # fmt: skip  # pragma: no cover
+def _ref_chunk(lo, hi, t, mdl, held, w, n, cap, rows, n_piers, device, out, z, f, status, v,
+               capb, cache, hist, work):  # fmt: skip  # pragma: no cover
     """Runs ``lo ... hi - 1`` of ``reference_peaks`` with the scratch rows ``t``."""
     m = StepModel(*mdl)
     c = cache_row(SolverCache(*cache), t)
@@ -62,7 +62,7 @@ def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, stat
         k0 = 0
         while k0 < n[r]:
             kk = min(block, n[r] - k0)
-            w_prev = _steps(m, zt, ft, w_prev, st, vt, w[r, k0 + 1 : k0 + 1 + kk], cb[:kk], h, c, wk)
+            w_prev = _steps(m, held, zt, ft, w_prev, st, vt, w[r, k0 + 1 : k0 + 1 + kk], cb[:kk], h, c, wk)
             if w_prev != w_prev:  # NaN: out of range
                 break
             for k in range(kk):
@@ -88,22 +88,23 @@ def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, stat
     return 0
 
 
-def reference_peaks(mdl, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, status, v, capb,
-                    cache, hist, work):  # fmt: skip
+def reference_peaks(mdl, held, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, status, v,
+                    capb, cache, hist, work):  # fmt: skip
     """The peaks ``out`` (R, 3) of R constant-capacity runs (see the module doc).
 
-    ``mdl`` the ``StepModel``; ``w`` (R, >= max(n) + 1) ag [m/s^2]; ``n`` (R,) int64 steps per
-    run; ``cap`` (R, q) multipliers; ``rows`` (n_dof, 2 n_piers); ``device`` the friction
-    element of the device force (-1: none); per-chunk scratch ``z`` (rows, 2n), ``f``,
-    ``status`` (int8), ``v``, ``capb`` (rows, block, q), ``cache`` (``SolverCache`` rows),
-    ``hist`` (``History`` rows of ``block`` steps) and ``work`` (``SolverWork`` rows), the
-    records as plain tuples. The ``n_chunks`` chunks run on Python threads (``_ref_chunk``
-    releases the GIL): a reference run is a whole record, so a thread's start-up is nothing
-    beside it, and a ``prange`` wrapper cost 10-30 s of compilation on a cold cache.
+    ``mdl`` the ``StepModel``, ``held`` its hold flag (``layout.hold_flag``); ``w`` (R, >=
+    max(n) + 1) ag [m/s^2]; ``n`` (R,) int64 steps per run; ``cap`` (R, q) multipliers; ``rows``
+    (n_dof, 2 n_piers); ``device`` the friction element of the device force (-1: none);
+    per-chunk scratch ``z`` (rows, 2n), ``f``, ``status`` (int8), ``v``, ``capb`` (rows, block,
+    q), ``cache`` (``SolverCache`` rows), ``hist`` (``History`` rows of ``block`` steps) and
+    ``work`` (``SolverWork`` rows), the records as plain tuples. The ``n_chunks`` chunks run on
+    Python threads (``_ref_chunk`` releases the GIL): a reference run is a whole record, so a
+    thread's start-up is nothing beside it, and a ``prange`` wrapper cost 10-30 s of compilation
+    on a cold cache.
     """
     R = w.shape[0]
     n_chunks = max(1, min(int(n_chunks), R))
-    args = (mdl, w, n, cap, rows, int(n_piers), int(device), out, z, f, status, v, capb, cache, hist, work)
+    args = (mdl, held, w, n, cap, rows, int(n_piers), int(device), out, z, f, status, v, capb, cache, hist, work)
     bounds = [(c * R // n_chunks, (c + 1) * R // n_chunks, c * CHUNK_STRIDE) for c in range(n_chunks)]
     if n_chunks == 1:
         _ref_chunk(*bounds[0], *args)

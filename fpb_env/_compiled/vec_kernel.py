@@ -67,7 +67,7 @@ _prepare_i = njit(inline="always")(_prepare.py_func)
 
 
 @njit(inline="always")
-def _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+def _one(b, t, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
     """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended,
     plus ``NON_FINITE`` if its state is not finite (its ``w_prev`` is then NaN)."""
     info = res.info
@@ -89,7 +89,7 @@ def _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: 
     cache = SolverCache(st.lu[b], st.piv[b], st.cache_mask[b], st.cache_m[b])
     sw = SolverWork(work.f[t], work.vhat[t], work.wcap[t], work.zhat[t], work.mask[t], work.rhs[t],
                     work.sol[t])  # fmt: skip
-    w = _steps(mdl, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
+    w = _steps(mdl, held, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
                agb[off + 1 : off + 1 + sub], cb, h, cache, sw)  # fmt: skip
     st.w_prev[b] = w
     obs = st.obs[b]
@@ -113,7 +113,7 @@ def _one(b, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: 
 
 
 @njit(cache=True, _nrt=False)
-def _chunk(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+def _chunk(lo, hi, t, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
     """Bridges ``lo ... hi - 1`` with the work row ``t``: one call per chunk, not per bridge
     (a call passes the argument records by value: ~100 ns a bridge); returns the episodes
     ended (plus ``NON_FINITE`` per bridge whose state is not finite)."""
@@ -121,24 +121,24 @@ def _chunk(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep):  # p
     r, w, e = VecResults(*res), VecWork(*work), EpisodeParams(*ep)
     ended = 0
     for b in range(lo, hi):
-        ended += _one(b, t, active, actions, a, m, p, s, r, w, e)
+        ended += _one(b, t, active, actions, a, m, held, p, s, r, w, e)
     return ended
 
 
 @njit(cache=True, parallel=True)
-def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+def vec_step(parallel, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
     """One control step of every bridge ``b`` with ``active[b]`` (inactive ones get zero
     ``info``, reward and flags), over numba threads if ``parallel``.
 
     ``actions`` (N, n_act); the records of ``layout``: ``amap`` the ``ActionMap``, ``mdl`` the
-    stepper's ``StepModel``, ``prog`` the ``MeasureProgram``, ``st`` the ``VecState`` (row ``b``
-    per bridge: actuator state, stepper state and LU cache, ag on the dt grid with entry 0 at
-    t = 0, control-step counter and episode length, the float32 observation, the running
-    peaks, and the standard normal noise drawn ahead: row ``noise[b, noise_ptr[b]]``, times
-    ``ep.noise_std``, is added to the sensor entries), ``res`` the ``VecResults`` (``done[b]``
-    set when the episode ends, column ``b`` of ``info`` the rows ``INFO_*``), ``work`` the
-    ``VecWork`` (row ``t`` for the chunk ``t / THREAD_STRIDE``), ``ep`` the ``EpisodeParams``:
-    all as plain tuples (``layout.plain``; ``_chunk`` names them again).
+    stepper's ``StepModel`` (``held`` its hold flag, ``layout.hold_flag``), ``prog`` the
+    ``MeasureProgram``, ``st`` the ``VecState`` (row ``b`` per bridge: actuator state, stepper state
+    and LU cache, ag on the dt grid with entry 0 at t = 0, control-step counter and episode length,
+    the float32 observation, the running peaks, and the standard normal noise drawn ahead: row
+    ``noise[b, noise_ptr[b]]``, times ``ep.noise_std``, is added to the sensor entries), ``res`` the
+    ``VecResults`` (``done[b]`` set when the episode ends, column ``b`` of ``info`` the rows
+    ``INFO_*``), ``work`` the ``VecWork`` (row ``t`` for the chunk ``t / THREAD_STRIDE``), ``ep``
+    the ``EpisodeParams``: all as plain tuples (``layout.plain``; ``_chunk`` names them again).
 
     Returns the number of episodes that ended plus ``NON_FINITE`` times the number of bridges
     whose state is not finite, or -1, stepping nothing, if an entry of ``actions`` is not
@@ -154,15 +154,15 @@ def vec_step(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # 
         n_chunks = VecWork(*work).out.shape[0] // THREAD_STRIDE
         for c in prange(n_chunks):
             ended += _chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE, active,
-                            actions, amap, mdl, prog, st, res, work, ep)  # fmt: skip
+                            actions, amap, mdl, held, prog, st, res, work, ep)  # fmt: skip
     else:  # no thread hand-off for a few bridges
         lo = nb - nb  # an int64, not the literal 0: one specialisation of _chunk for both branches
-        ended = _chunk(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep)
+        ended = _chunk(lo, nb, lo, active, actions, amap, mdl, held, prog, st, res, work, ep)
     return ended
 
 
 @njit(cache=True)
-def vec_step_serial(parallel, active, actions, amap, mdl, prog, st, res, work, ep):  # pragma: no cover
+def vec_step_serial(parallel, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
     """``vec_step`` on the calling thread (``parallel`` is ignored): the same ``_chunk``, the
     same values. For the envs with fewer than ``PARALLEL_MIN_ENVS`` bridges, which never use
     threads: it spares them the compilation of ``vec_step``'s ``prange`` (10-30 s cold)."""
@@ -172,11 +172,11 @@ def vec_step_serial(parallel, active, actions, amap, mdl, prog, st, res, work, e
             if not np.isfinite(actions[b, i]):
                 return -1
     lo = nb - nb  # as in vec_step: the int64 specialisation of _chunk
-    return _chunk(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep)
+    return _chunk(lo, nb, lo, active, actions, amap, mdl, held, prog, st, res, work, ep)
 
 
 @njit(cache=True, _nrt=False)
-def _chunk_measured(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+def _chunk_measured(lo, hi, t, active, actions, amap, mdl, held, prog, st, res, work, ep, mr,
                     meas):  # fmt: skip  # pragma: no cover
     """``_chunk`` that also adds each active bridge's step to its row of the J accumulators
     ``meas`` (``accumulators._accumulate``, from the substeps left in the work row ``t``)."""
@@ -186,14 +186,14 @@ def _chunk_measured(lo, hi, t, active, actions, amap, mdl, prog, st, res, work, 
     sub = w.cap.shape[1]
     for b in range(lo, hi):
         k0 = s.k[b]
-        ended += _one(b, t, active, actions, a, m, p, s, r, w, e)
+        ended += _one(b, t, active, actions, a, m, held, p, s, r, w, e)
         if active[b]:
             _accumulate(j, k0, w.Z[t], w.F[t], w.G[t], s.ag[b], k0 * sub, meas[b])
     return ended
 
 
 @njit(cache=True, parallel=True)
-def vec_step_measured(parallel, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+def vec_step_measured(parallel, active, actions, amap, mdl, held, prog, st, res, work, ep, mr,
                       meas):  # fmt: skip  # pragma: no cover
     """``vec_step`` with the J1-J10 accumulators: ``mr`` the ``MeasureRows`` (a plain tuple),
     ``meas`` (N, ``layout.measure_size``) one row per bridge, initialised by the first step of
@@ -208,16 +208,16 @@ def vec_step_measured(parallel, active, actions, amap, mdl, prog, st, res, work,
         n_chunks = VecWork(*work).out.shape[0] // THREAD_STRIDE
         for c in prange(n_chunks):
             ended += _chunk_measured(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * THREAD_STRIDE,
-                                     active, actions, amap, mdl, prog, st, res, work, ep, mr,
+                                     active, actions, amap, mdl, held, prog, st, res, work, ep, mr,
                                      meas)  # fmt: skip
     else:
         lo = nb - nb  # not the literal 0 (see vec_step)
-        ended = _chunk_measured(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)
+        ended = _chunk_measured(lo, nb, lo, active, actions, amap, mdl, held, prog, st, res, work, ep, mr, meas)
     return ended
 
 
 @njit(cache=True)
-def vec_step_measured_serial(parallel, active, actions, amap, mdl, prog, st, res, work, ep, mr,
+def vec_step_measured_serial(parallel, active, actions, amap, mdl, held, prog, st, res, work, ep, mr,
                              meas):  # fmt: skip  # pragma: no cover
     """``vec_step_measured`` on the calling thread (see ``vec_step_serial``)."""
     nb = active.size
@@ -226,4 +226,4 @@ def vec_step_measured_serial(parallel, active, actions, amap, mdl, prog, st, res
             if not np.isfinite(actions[b, i]):
                 return -1
     lo = nb - nb
-    return _chunk_measured(lo, nb, lo, active, actions, amap, mdl, prog, st, res, work, ep, mr, meas)
+    return _chunk_measured(lo, nb, lo, active, actions, amap, mdl, held, prog, st, res, work, ep, mr, meas)

@@ -137,7 +137,8 @@ class References:
         out = np.zeros((R, 3))
         chunks = max(1, min(R, numba.get_num_threads()))
         dev = -1 if self.device is None else int(self.device)
-        reference_peaks(self.stepper.kernel_model, w, n, np.ascontiguousarray(caps, dtype=float),
+        st = self.stepper
+        reference_peaks(st.kernel_model, st.hold_flag, w, n, np.ascontiguousarray(caps, dtype=float),
                         self.rows, self.n_piers, dev, out, chunks, *self._scratch)  # fmt: skip
         if not np.all(np.isfinite(out)):
             bad = np.flatnonzero(~np.isfinite(out[:, 0])).tolist()

@@ -106,9 +106,9 @@ class VecRows:
     def _pack(self) -> None:
         """The records as the plain tuples ``vec_step`` takes (again when one is rebuilt)."""
         core = self.core
-        self._kargs = tuple(plain(r) for r in (core.action_map, core.stepper.step_model,
-                                               core.program, self._st, self._res, self._work,
-                                               self._ep))  # fmt: skip
+        amap, mdl, *rest = (plain(r) for r in (core.action_map, core.stepper.step_model, core.program, self._st,
+                                               self._res, self._work, self._ep))  # fmt: skip
+        self._kargs = (amap, mdl, core.stepper.hold_flag, *rest)  # the hold flag after the model
 
     def _fast_kernel(self) -> None:
         """Drop the kernel's entry point: the next step takes the one of ``self.parallel``

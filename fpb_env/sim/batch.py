@@ -56,8 +56,8 @@ class BatchStepper(StateAccess):
         """``run_batch``'s entry point for this batch's argument types (``layout.entry_point``;
         ``advance`` passes only C-contiguous float64 ``ag`` and ``capacity``)."""
         N, q = self.n_bridges, self.model.n_friction
-        self._run = entry_point(run_batch, self.single.kernel_model, self._z, self._f, self._w_prev,
-                                self._status, self._v, np.zeros((N, 1)), np.zeros((N, 1, q)),
+        self._run = entry_point(run_batch, self.single.kernel_model, self.single.hold_flag, self._z, self._f,
+                                self._w_prev, self._status, self._v, np.zeros((N, 1)), np.zeros((N, 1, q)),
                                 self.iterations, self._kcache, 1, self._khist, self._kwork)  # fmt: skip
 
     @property
@@ -120,8 +120,8 @@ class BatchStepper(StateAccess):
         if m > self._hist.Z.shape[1]:
             self._hist = self._history(m)
         n_chunks = max(1, min(self.n_bridges, numba.get_num_threads()))
-        bad = self._run(self.single.kernel_model, self._z, self._f, self._w_prev, self._status, self._v,
-                        ag, capacity, self.iterations, self._kcache, n_chunks, self._khist,
+        bad = self._run(self.single.kernel_model, self.single.hold_flag, self._z, self._f, self._w_prev,
+                        self._status, self._v, ag, capacity, self.iterations, self._kcache, n_chunks, self._khist,
                         self._kwork)  # fmt: skip
         self._steps += m
         if bad:

@@ -22,6 +22,7 @@ from .._compiled.layout import (
     StepModel,
     entry_point,
     history,
+    hold_flag,
     plain,
     solver_cache,
     solver_work,
@@ -161,6 +162,7 @@ class Stepper(StateAccess):
         fr = m.friction
         hold = _hinge_hold(fr, own, d, Cv, Bu, D, dt) if method == "exact" else {}
         self._h = h = hold["Hx"].size if hold else 0
+        self._held = hold_flag(h)
         #: the constant record of the compiled step (``layout.StepModel``): B0, B1 transposed and
         #: the velocity columns of Cv, the kernel's layout
         self.step_model = step_model(
@@ -178,7 +180,7 @@ class Stepper(StateAccess):
     def _fast_kernel(self) -> None:
         """``run_steps``'s entry point for this stepper's argument types (``layout.entry_point``)."""
         q = self.model.n_friction
-        self._run = entry_point(run_steps, self._kmodel, self._z, self._f, 0.0, self._status,
+        self._run = entry_point(run_steps, self._kmodel, self._held, self._z, self._f, 0.0, self._status,
                                 self._v, np.zeros(1), np.zeros((1, q)), self._khist, self._cache,
                                 self._work)  # fmt: skip
 
@@ -197,6 +199,12 @@ class Stepper(StateAccess):
     def holds(self) -> int:
         """The number of hinge holds (``hinge_hold``): the shear balance is ``n_friction + holds`` wide."""
         return self._h
+
+    @property
+    def hold_flag(self):
+        """The ``held`` argument of the compiled entry points for this stepper's model
+        (``layout.hold_flag``: ``layout.HELD`` with hinge holds, else None)."""
+        return self._held
 
     @property
     def to_physical(self) -> np.ndarray | None:
@@ -274,7 +282,7 @@ class Stepper(StateAccess):
         m = ag.shape[0]
         if m > self._Zk.shape[0]:
             self._alloc(m)
-        w = self._run(self._kmodel, self._z, self._f, self.ag_prev, self._status, self._v, ag,
+        w = self._run(self._kmodel, self._held, self._z, self._f, self.ag_prev, self._status, self._v, ag,
                       capacity, self._khist, self._cache, self._work)  # fmt: skip
         self._rows = m if self._to_phys is not None else 0
         if w - w != 0.0:  # NaN: the kernel found the state not finite (inf - inf is NaN too)
