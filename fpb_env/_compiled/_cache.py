@@ -1,8 +1,8 @@
 """Numba's on-disk cache for the compiled sources, keyed by their digest.
 
 Numba keys a cached function by its own source file only. The compiled cores here inline
-functions from other files (``kernel._steps`` inlines ``shear_balance.solve_box``, the vector
-env's ``vec_kernel._chunk`` inlines ``kernel._steps`` and ``env_kernels._measure``), and numba
+functions from other files (``kernel._steps_plain`` inlines ``shear_balance.solve_box``, the vector
+env's ``vec_kernel._chunk`` inlines ``kernel._steps_plain`` and ``env_kernels._measure``), and numba
 freezes module-level constants such as ``MU_ITERS`` into the machine code. So a cache is valid
 only for the exact set of sources that was in memory when it was compiled.
 

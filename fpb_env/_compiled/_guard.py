@@ -7,8 +7,8 @@ compiled sources, the files this guard managed (``*.nbi``, ``*.nbc`` directly in
 is the original description.
 
 Numba keys a cached function by its own source file only (its modification time and size). The
-compiled cores here inline functions from other files: ``kernel._steps`` inlines
-``shear_balance.solve_box``, the vector env's ``vec_kernel._chunk`` inlines ``kernel._steps`` and
+compiled cores here inline functions from other files: ``kernel._steps_plain`` inlines
+``shear_balance.solve_box``, the vector env's ``vec_kernel._chunk`` inlines ``kernel._steps_plain`` and
 ``env_kernels._measure``. After an edit of one of those files (an editable install, a
 ``git pull``) numba would load a stale compiled copy of the others: wrong results, or a crash
 when an argument layout changed. ``invalidate_stale_caches`` runs once on ``import fpb_env``,

@@ -1,9 +1,10 @@
 """The stepping core of a model with hinge holds: ``kernel._steps_plain`` with the stuck hinge
 sliders held (:mod:`fpb_env._compiled.hinge_hold` gives the equations).
 
-``kernel._steps`` dispatches here for the hold flag ``layout.HELD`` (a ``StepModel`` with holds,
-``Hx`` not empty: the exact method on a bridge with pier hinges), so the loop of a bridge without
-hinges is today's, unchanged and as fast. The differences from ``_steps_plain``, step by step:
+Every entry point runs this loop for the hold flag ``layout.HELD`` (a ``StepModel`` with holds,
+``Hx`` not empty: the exact method on a bridge with pier hinges; see ``kernel`` above
+``run_steps``), so the loop of a bridge without hinges is today's, unchanged and as fast. The
+differences from ``_steps_plain``, step by step:
 
 1. The exact method only (a ``Stepper`` with ``method="paper"`` has no holds).
 2. The fast path of a step that starts all stuck: ``[f; g] = K [z_hat - z; z_hat]`` with

@@ -153,18 +153,16 @@ def _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, wo
         bad += 0.0 if abs(f_prev[i]) < STATE_LIMIT else 1.0
     return w_prev if bad == 0.0 else np.nan
 
-@njit(inline="always")
-def _steps(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
-    """The stepping core: ``_steps_plain`` (above) for ``held`` None, a model without hinge
-    holds, or ``held_core._steps_held`` for ``layout.HELD`` (``mdl.Hx`` not empty: the same step
-    with the stuck hinge sliders held, ``hinge_hold``). Two loops, not one with a branch inside:
-    the branch in the loop cost every bridge without hinges 40-50 % of its speed (measured,
-    ``scripts/bench_simulator.py``). Numba prunes the branch by the type of ``held`` (``none``
-    or ``Literal[bool](True)``, an argument of each entry point) before typing, so an entry point
-    compiles only one of the loops."""
-    if held is None:
-        return _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
-    return _steps_held(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
+# The loop of a model with hinge holds is ``held_core._steps_held``: two loops, not one with a
+# branch inside, which cost every bridge without hinges 40-50 % of its speed (measured,
+# scripts/bench_simulator.py). Each entry point takes the model's hold flag ``held``
+# (``layout.hold_flag``: None, or ``layout.HELD``, typed ``none`` or ``Literal[bool](True)``) and
+# calls the loop under an ``if held is None:`` of its own body: numba prunes that branch by the
+# argument's type before it inlines anything, so an entry point inlines, types and compiles only
+# the loop its model needs (both in every entry point had made the first call on an empty cache
+# 2-3x slower, issue 20). Not behind one inlined dispatcher: that would still inline both loops
+# into it and prune only afterwards, and numba's inliner copies a callee's IR once per block,
+# which was most of the untyped passes' time (cProfile of run_steps' untyped pipeline).
 
 
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
@@ -207,8 +205,10 @@ def run_steps(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache,
     ``SolverCache``, ``work`` its ``SolverWork`` (the records as plain tuples). Returns the last ag
     (the next call's ``w_prev``), or NaN if the state is out of range at the end.
     """
-    return _steps(StepModel(*mdl), held, z, f_prev, w_prev, status, v, w, cap_mult, History(*hist),
-                  SolverCache(*cache), SolverWork(*work))  # fmt: skip
+    m, h, c, wk = StepModel(*mdl), History(*hist), SolverCache(*cache), SolverWork(*work)
+    if held is None:  # pruned by the type of held (see above)
+        return _steps_plain(m, z, f_prev, w_prev, status, v, w, cap_mult, h, c, wk)
+    return _steps_held(m, z, f_prev, w_prev, status, v, w, cap_mult, h, c, wk)
 
 
 @njit(cache=True, _nrt=False)
@@ -222,8 +222,12 @@ def _batch_chunk(lo, hi, t, mdl, held, z, f_prev, w_prev, status, v, w, cap_mult
     its = h.iters
     bad = 0
     for b in range(lo, hi):
-        wb = _steps(m, held, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
-                    cache_row(c, b), wk)  # fmt: skip
+        if held is None:  # pruned by the type of held (see above)
+            wb = _steps_plain(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                              cache_row(c, b), wk)  # fmt: skip
+        else:
+            wb = _steps_held(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                             cache_row(c, b), wk)  # fmt: skip
         w_prev[b] = wb
         if wb != wb:  # NaN: out of range
             bad += 1

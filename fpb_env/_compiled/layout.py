@@ -13,7 +13,7 @@ Records
 ``StepModel``      constant: the discrete matrices of eq. 15, the friction law and the method
 ``SolverCache``    mutable, per bridge: the LU factorisation reused while the stuck set holds
 ``SolverWork``     scratch of one step (one row per thread in the batched kernels)
-``History``        per-substep outputs of ``kernel._steps``: states, forces, status, velocities
+``History``        per-substep outputs of ``kernel._steps_plain``: states, forces, status, velocities
 ``ActionMap``      constant: which action drives each friction element, its multiplier range, the
                    actuator lag and rate limit of one substep
 ``MeasureProgram`` constant: the observation, reward and peak program of ``env_kernels._measure``
@@ -86,7 +86,7 @@ INFO_RAW = 6  # pier_shear_kN ... abutment_force_kN: INFO_RAW + OUT_SHEAR ... OU
 INFO_SLIDING = 10  # max_sliding_cm
 N_INFO = 11
 
-# the linear part of the stepper (kernel._steps)
+# the linear part of the stepper (kernel._steps_plain)
 FULL, MODAL = 0, 1
 
 #: a state entry [m, m/s] or force [N] beyond this is out of range: products of two such stay
@@ -116,7 +116,7 @@ def peak_size(n_piers: int) -> int:
 
 
 class StepModel(NamedTuple):
-    """The constant model of ``kernel._steps`` (see the kernel's doc for the equations)."""
+    """The constant model of ``kernel._steps_plain`` (see the kernel's doc for the equations)."""
 
     linear: int  # FULL or MODAL
     A: np.ndarray  # (2n, 2n) discrete state matrix (FULL)
@@ -153,7 +153,7 @@ class SolverCache(NamedTuple):
 
 
 class SolverWork(NamedTuple):
-    """Scratch of one step (``shear_balance.solve_box`` and ``kernel._steps``)."""
+    """Scratch of one step (``shear_balance.solve_box`` and ``kernel._steps_plain``)."""
 
     f: np.ndarray  # (q,)
     vhat: np.ndarray  # (q,)
@@ -165,7 +165,7 @@ class SolverWork(NamedTuple):
 
 
 class History(NamedTuple):
-    """Per-step outputs of ``kernel._steps``: rows of states, forces, status, sliding
+    """Per-step outputs of ``kernel._steps_plain``: rows of states, forces, status, sliding
     velocities and solver counts."""
 
     Z: np.ndarray  # (m, 2n) stepper coordinates
@@ -327,11 +327,10 @@ class _Held:
 
 #: the ``held`` argument of the stepping entry points (``kernel.run_steps``, ``run_batch``,
 #: ``ref_kernel``, ``vec_kernel``) for a model with hinge holds; None without. Numba types it as
-#: ``Literal[bool](True)`` (``_typeof_held``) and None as ``none``, and prunes ``kernel._steps``'
-#: ``if held is None`` on that type before typing, so each entry point compiles only the loop its
-#: model needs: compiling both in every kernel had made the first call 2-3x slower (issue 20).
-#: Any other ``held`` (``True``) compiles both loops and picks one per call: slower to compile,
-#: the same results.
+#: ``Literal[bool](True)`` (``_typeof_held``) and None as ``none``, and prunes each entry point's
+#: ``if held is None`` on that type before inlining, so each compiles only the loop its model needs:
+#: compiling both in every kernel had made the first call 2-3x slower (issue 20). Any other ``held``
+#: (``True``) compiles both loops and picks one per call: slower to compile, the same results.
 HELD = _Held()
 
 

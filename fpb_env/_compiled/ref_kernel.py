@@ -12,8 +12,9 @@ VP and DB are the output rows ``rows`` (``(n_dof, 2 n_piers)``: the VP rows, the
 rows, already in the stepper's own coordinates, so ``y = z[:n_dof] @ rows``). The runs are
 split into ``n_chunks`` contiguous chunks run on threads; chunk ``c`` uses row
 ``c * CHUNK_STRIDE`` of the per-chunk scratch (state, capacity block, LU cache, ``History``
-block and ``SolverWork``), so nothing is allocated per run. The stepping is ``kernel._steps``,
-the one core of the simulator, the batch and the envs. A run whose state leaves the range
+block and ``SolverWork``), so nothing is allocated per run. The stepping is ``kernel._steps_plain``
+(or ``held_core._steps_held`` for a model with hinge holds), the one core of the simulator, the
+batch and the envs. A run whose state leaves the range
 gets ``out[r] = NaN`` (the caller raises).
 """
 
@@ -24,7 +25,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
-from .kernel import CHUNK_STRIDE, _steps, cache_row, hist_row, work_row
+from .held_core import _steps_held
+from .kernel import CHUNK_STRIDE, _steps_plain, cache_row, hist_row, work_row
 from .layout import History, SolverCache, SolverWork, StepModel
 
 
@@ -62,7 +64,11 @@ def _ref_chunk(lo, hi, t, mdl, held, w, n, cap, rows, n_piers, device, out, z, f
         k0 = 0
         while k0 < n[r]:
             kk = min(block, n[r] - k0)
-            w_prev = _steps(m, held, zt, ft, w_prev, st, vt, w[r, k0 + 1 : k0 + 1 + kk], cb[:kk], h, c, wk)
+            wk0 = w[r, k0 + 1 : k0 + 1 + kk]
+            if held is None:  # pruned by the type of held (kernel: one loop per entry point)
+                w_prev = _steps_plain(m, zt, ft, w_prev, st, vt, wk0, cb[:kk], h, c, wk)
+            else:
+                w_prev = _steps_held(m, zt, ft, w_prev, st, vt, wk0, cb[:kk], h, c, wk)
             if w_prev != w_prev:  # NaN: out of range
                 break
             for k in range(kk):

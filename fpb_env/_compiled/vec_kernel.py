@@ -1,30 +1,31 @@
 """The compiled step of N bridges of one model: ``vec_step``, the core of the vector env.
 
-One call does a whole control step of every bridge, in parallel over the bridges (numba
-``prange``): the action mapping (``env_kernels._prepare``), the exact shear-balance steps
-(``kernel._steps``, the core of ``kernel.run_steps``), the observation, reward terms and
-running peaks (``env_kernels._measure``, the single env's own), termination and truncation. Each
-bridge gets bit for bit the floating-point values of the single env (the same functions on
-the same states); ``tests/test_vector_env.py`` checks it. No episode histories are kept.
+One call does a whole control step of every bridge, in parallel over the bridges (numba ``prange``):
+the action mapping (``env_kernels._prepare``), the exact shear-balance steps
+(``kernel._steps_plain`` or ``held_core._steps_held``, the core of ``kernel.run_steps``), the
+observation, reward terms and running peaks (``env_kernels._measure``, the single env's own),
+termination and truncation. Each bridge gets bit for bit the floating-point values of the single env
+(the same functions on the same states); ``tests/test_vector_env.py`` checks it. No episode
+histories are kept.
 
-Speed. A call of a compiled function costs two atomic reference-count updates per array
-argument (and per array view made); that dominated the vector step (and makes threads contend
-for the shared arrays' counters). So ``_chunk``, the step of a chunk of bridges, is compiled
-without reference counting (``_nrt=False``: it allocates nothing; the arrays belong to the
-caller), and what it calls is inlined into it (``inline="always"``: ``_one``, the step of one
-bridge, ``_steps``, ``_measure`` and, from their own Python source, ``env_kernels._prepare``,
-``shear_balance.solve_box``), their arguments grouped in the records of ``layout`` (CPython
-passes a call of more than 30 arguments as ``*args``, which numba cannot inline). ``_chunk``
-itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it does. A call
-passes the tuples by value (about 100 ns), hence one call per chunk, not per bridge: 1.3x
-faster at N = 256. The bridges are split into one chunk per row of the work arrays (``prange``
+Speed. A call of a compiled function costs two atomic reference-count updates per array argument
+(and per array view made); that dominated the vector step (and makes threads contend for the shared
+arrays' counters). So ``_chunk``, the step of a chunk of bridges, is compiled without reference
+counting (``_nrt=False``: it allocates nothing; the arrays belong to the caller), and what it calls
+is inlined into it (``inline="always"``: ``_start``, ``_rows`` and ``_end``, the step of one bridge
+around its stepping loop, the loop, ``_measure`` and, from their own Python source,
+``env_kernels._prepare``, ``shear_balance.solve_box``), their arguments grouped in the records of
+``layout`` (CPython passes a call of more than 30 arguments as ``*args``, which numba cannot
+inline). ``_chunk`` itself is not inlined into ``vec_step``: numba 0.68 drops a statement when it
+does. A call passes the tuples by value (about 100 ns), hence one call per chunk, not per bridge:
+1.3x faster at N = 256. The bridges are split into one chunk per row of the work arrays (``prange``
 over the chunks), so each thread has its own work arrays, which stay in cache; the rows are
-``THREAD_STRIDE`` apart, so no two threads write to one cache line. (Not
-``numba.get_thread_id()`` for the row: cached, it fails to link when reloaded, numba 0.68.)
-Both functions are cached. ``vec_step_measured`` and ``_chunk_measured`` are the same step plus
-the J1-J10 accumulators of each bridge (``accumulators._accumulate``), for the batched
-evaluation (``fpb_env.envs.measured``). ``shear_balance._paper_step`` allocates and sets ``_nrt=True``
-itself: a callee inherits ``_nrt=False`` from its caller otherwise.
+``THREAD_STRIDE`` apart, so no two threads write to one cache line. (Not ``numba.get_thread_id()``
+for the row: cached, it fails to link when reloaded, numba 0.68.) Both functions are cached.
+``vec_step_measured`` and ``_chunk_measured`` are the same step plus the J1-J10 accumulators of each
+bridge (``accumulators._accumulate``), for the batched evaluation (``fpb_env.envs.measured``).
+``shear_balance._paper_step`` allocates and sets ``_nrt=True`` itself: a callee inherits
+``_nrt=False`` from its caller otherwise.
 
 Numba's cache keys a function by its own file only, and these inline code from
 ``kernel.py``, ``shear_balance.py`` and ``env_kernels.py``: ``fpb_env._compiled._cache`` keys the
@@ -40,7 +41,8 @@ from numba import njit, prange
 
 from .accumulators import _accumulate
 from .env_kernels import _finish, _measure, _prepare, add_noise
-from .kernel import _steps
+from .held_core import _steps_held
+from .kernel import _steps_plain
 from .layout import (  # noqa: F401  (re-exported)
     INFO_KEYS,
     N_OUT,
@@ -67,41 +69,55 @@ _prepare_i = njit(inline="always")(_prepare.py_func)
 
 
 @njit(inline="always")
-def _one(b, t, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
-    """One control step of bridge ``b`` (see ``vec_step``); returns 1 if its episode ended,
-    plus ``NON_FINITE`` if its state is not finite (its ``w_prev`` is then NaN)."""
-    info = res.info
+def _start(b, t, active, actions, amap, st, res, work):  # pragma: no cover
+    """The start of bridge ``b``'s control step (see ``vec_step``): False, with zero ``info``,
+    reward and flags, if it is not active; else True, with the capacity multipliers of its
+    substeps in ``work.cap[t]`` (the actuators, ``env_kernels._prepare``)."""
     if not active[b]:
+        info = res.info
         for i in range(info.shape[0]):
             info[i, b] = 0.0
         res.reward[b] = 0.0
         res.term[b] = False
         res.trunc[b] = False
-        return 0
-    ob = work.out[t]
-    cb = work.cap[t]
-    a_prev = st.a_prev[b]
-    _prepare_i(actions[b], a_prev, st.level[b], amap, cb, ob)
-    sub = cb.shape[0]
+        return False
+    _prepare_i(actions[b], st.a_prev[b], st.level[b], amap, work.cap[t], work.out[t])
+    return True
+
+
+@njit(inline="always")
+def _rows(b, t, st, work):  # pragma: no cover
+    """The ``History`` and ``SolverWork`` of work row ``t``, bridge ``b``'s ``SolverCache`` and
+    its ag at the ends of this control step's substeps (views)."""
+    sub = work.cap.shape[1]
     off = st.k[b] * sub
-    agb = st.ag[b]
     h = History(work.Z[t], work.F[t], work.S[t], work.V[t], work.iters[t], work.G[t])
     cache = SolverCache(st.lu[b], st.piv[b], st.cache_mask[b], st.cache_m[b])
     sw = SolverWork(work.f[t], work.vhat[t], work.wcap[t], work.zhat[t], work.mask[t], work.rhs[t],
                     work.sol[t])  # fmt: skip
-    w = _steps(mdl, held, st.z[b], st.f[b], st.w_prev[b], st.status[b], st.v[b],
-               agb[off + 1 : off + 1 + sub], cb, h, cache, sw)  # fmt: skip
+    agb = st.ag[b]
+    return h, cache, sw, agb[off + 1 : off + 1 + sub]
+
+
+@njit(inline="always")
+def _end(b, t, w, prog, st, res, work, ep):  # pragma: no cover
+    """The end of bridge ``b``'s control step after its substeps (``w``: the last ag, NaN if its
+    state is not finite): observation, peaks, reward and flags. Returns 1 if its episode ended,
+    plus ``NON_FINITE`` if its state is not finite."""
     st.w_prev[b] = w
+    ob = work.out[t]
+    cb = work.cap[t]
+    off = st.k[b] * cb.shape[0]
     obs = st.obs[b]
-    _measure(prog, h.Z, work.Zp[t], h.F, h.V, h.S, cb, agb, off, a_prev, work.y[t], obs, ob,
-             st.peak[b])  # fmt: skip
+    _measure(prog, work.Z[t], work.Zp[t], work.F[t], work.V[t], work.S[t], cb, st.ag[b], off, st.a_prev[b],
+             work.y[t], obs, ob, st.peak[b])  # fmt: skip
     if ep.noise_std > 0.0:  # observation noise: the next row of this bridge's block
         row = st.noise_ptr[b]
         add_noise(obs, ep.noise_std, st.noise[b, row])
         st.noise_ptr[b] = row + 1
     kb = st.k[b] + 1
     st.k[b] = kb
-    reward, te, tr = _finish(ob, kb, st.n_ctrl[b], ep, info[:, b])
+    reward, te, tr = _finish(ob, kb, st.n_ctrl[b], ep, res.info[:, b])
     res.reward[b] = reward
     res.term[b] = te
     res.trunc[b] = tr
@@ -112,6 +128,9 @@ def _one(b, t, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pr
     return flag
 
 
+# A bridge's control step is _start, the substeps, _end. The substeps are called here, in each
+# chunk's own body, under ``if held is None``: numba prunes it by the type of ``held`` before
+# inlining, so a chunk inlines and compiles one loop only (``kernel``, before ``run_steps``).
 @njit(cache=True, _nrt=False)
 def _chunk(lo, hi, t, active, actions, amap, mdl, held, prog, st, res, work, ep):  # pragma: no cover
     """Bridges ``lo ... hi - 1`` with the work row ``t``: one call per chunk, not per bridge
@@ -121,7 +140,14 @@ def _chunk(lo, hi, t, active, actions, amap, mdl, held, prog, st, res, work, ep)
     r, w, e = VecResults(*res), VecWork(*work), EpisodeParams(*ep)
     ended = 0
     for b in range(lo, hi):
-        ended += _one(b, t, active, actions, a, m, held, p, s, r, w, e)
+        if not _start(b, t, active, actions, a, s, r, w):
+            continue
+        h, cache, sw, ag = _rows(b, t, s, w)
+        if held is None:
+            wb = _steps_plain(m, s.z[b], s.f[b], s.w_prev[b], s.status[b], s.v[b], ag, w.cap[t], h, cache, sw)
+        else:
+            wb = _steps_held(m, s.z[b], s.f[b], s.w_prev[b], s.status[b], s.v[b], ag, w.cap[t], h, cache, sw)
+        ended += _end(b, t, wb, p, s, r, w, e)
     return ended
 
 
@@ -186,9 +212,15 @@ def _chunk_measured(lo, hi, t, active, actions, amap, mdl, held, prog, st, res, 
     sub = w.cap.shape[1]
     for b in range(lo, hi):
         k0 = s.k[b]
-        ended += _one(b, t, active, actions, a, m, held, p, s, r, w, e)
-        if active[b]:
-            _accumulate(j, k0, w.Z[t], w.F[t], w.G[t], s.ag[b], k0 * sub, meas[b])
+        if not _start(b, t, active, actions, a, s, r, w):
+            continue
+        h, cache, sw, ag = _rows(b, t, s, w)
+        if held is None:  # pruned by the type of held, as in _chunk
+            wb = _steps_plain(m, s.z[b], s.f[b], s.w_prev[b], s.status[b], s.v[b], ag, w.cap[t], h, cache, sw)
+        else:
+            wb = _steps_held(m, s.z[b], s.f[b], s.w_prev[b], s.status[b], s.v[b], ag, w.cap[t], h, cache, sw)
+        ended += _end(b, t, wb, p, s, r, w, e)
+        _accumulate(j, k0, w.Z[t], w.F[t], w.G[t], s.ag[b], k0 * sub, meas[b])
     return ended
 
 

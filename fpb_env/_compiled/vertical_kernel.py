@@ -1,6 +1,6 @@
 """The stepping core with time-varying normal loads (vertical ground shaking), one bridge.
 
-A copy of ``kernel._steps`` with three changes (the horizontal kernels stay untouched, so a run
+A copy of ``kernel._steps_plain`` with three changes (the horizontal kernels stay untouched, so a run
 without vertical input is bit-identical to before and as fast):
 
 1. Per-step schedules: the normal load ``Wk[k, i]`` [N] and the friction coefficients
@@ -180,7 +180,7 @@ def run_vertical_steps(model, U, z, f_prev, h_prev, w_prev, status, v, w, cap_mu
                     change = 0.0
                     for i in range(q):
                         if status[i] != 0 and rate[i] > 0.0 and mx[i] != mn[i]:
-                            # kernel._steps' Newton step on cap - c N mu(|v(cap)|), slope D'_ii
+                            # kernel._steps_plain' Newton step on cap - c N mu(|v(cap)|), slope D'_ii
                             e = np.exp(-rate[i] * abs(v[i]))
                             g = c[i] * Wn[i] * (mx[i] - (mx[i] - mn[i]) * e)
                             rho = c[i] * Wn[i] * (mx[i] - mn[i]) * rate[i] * e * max(Dp[i, i], 0.0)

@@ -13,7 +13,7 @@ the one definition of the criterion). :class:`References` computes, at reset, on
 ``ag`` (the dt grid, the whole window), the isolated reference (device multiplier 0, bearings
 at 1) and the hinged one (device at 1 from the first substep), both with no lag, no rate limit
 and no displacement capacity: the device levels 0 and 1 of ``FPBBridge-v0`` that
-:func:`fpb_env.benchmark.references` runs, by the same compiled step (``kernel._steps``, run by
+:func:`fpb_env.benchmark.references` runs, by the same compiled step (``kernel._steps_plain``, run by
 ``_compiled.ref_kernel``: all the references of one reset in one parallel call, peaks only) and
 the same output rows as the env's running peaks. Their
 inverses go into the peak vector of the episode (``layout.PEAK_REF_OFFSET``), where the kernel
