@@ -314,15 +314,12 @@ class MeasureRows(NamedTuple):
 
 
 class _Held:
-    """The type of :data:`HELD` (one instance)."""
+    """The type of :data:`HELD` (one instance, pickled by name)."""
 
     __slots__ = ()
 
-    def __repr__(self) -> str:
-        return "HELD"
-
     def __reduce__(self) -> str:
-        return "HELD"  # unpickled as this module's HELD
+        return "HELD"
 
 
 #: the ``held`` argument of the stepping entry points (``kernel.run_steps``, ``run_batch``,
