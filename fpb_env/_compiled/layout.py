@@ -322,12 +322,11 @@ class _Held:
         return "HELD"
 
 
-#: the ``held`` argument of the stepping entry points (``kernel.run_steps``, ``run_batch``,
-#: ``ref_kernel``, ``vec_kernel``) for a model with hinge holds; None without. Numba types it as
-#: ``Literal[bool](True)`` (``_typeof_held``) and None as ``none``, and prunes each entry point's
-#: ``if held is None`` on that type before inlining, so each compiles only the loop its model needs:
-#: compiling both in every kernel had made the first call 2-3x slower (issue 20). Any other ``held``
-#: (``True``) compiles both loops and picks one per call: slower to compile, the same results.
+#: the ``held`` argument of the stepping entry points (``kernel.run_steps``, ``run_batch``, ``ref_kernel``,
+#: ``vec_kernel``) for a model with hinge holds; None without. Numba types it ``Literal[bool](True)``
+#: (``_typeof_held``), None ``none``, and prunes each entry point's ``if held is None`` on that type before
+#: inlining, so each compiles only the loop its model needs (both had made the first call 2-3x slower,
+#: issue 20). Any other ``held`` (``True``) compiles both loops: slower to compile, the same results.
 HELD = _Held()
 
 
