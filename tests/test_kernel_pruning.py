@@ -9,7 +9,7 @@ an empty cache 2-3x slower.
 
 The default tests check the flag and its types, that the steppers pass their model's flag, and
 the signatures the simulator compiles. The ``expensive`` ones run numba's untyped pipeline
-(bytecode, branch pruning, inlining: no typing, no LLVM; minutes on a loaded 2-core machine) on
+(bytecode, branch pruning, inlining: no typing, no LLVM; 9-14 s a test on the 2-core machine) on
 the entry points with the argument types of a plain and of a hinged bridge, and look for the
 fields only one loop reads: the hold matrices ``Bq``/``Cu``/``Dx`` (held) and ``method`` (plain).
 """
