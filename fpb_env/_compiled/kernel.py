@@ -153,15 +153,16 @@ def _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, wo
         bad += 0.0 if abs(f_prev[i]) < STATE_LIMIT else 1.0
     return w_prev if bad == 0.0 else np.nan
 
-@njit(inline="always")
-def _steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # pragma: no cover
-    """The stepping core: ``_steps_plain`` (above), or ``held_core._steps_held`` for a model with
-    hinge holds (``mdl.Hx`` not empty: the same step with the stuck hinge sliders held,
-    ``hinge_hold``). Two loops, not one with a branch inside: the branch in the loop cost every
-    bridge without hinges 40-50 % of its speed (measured, ``scripts/bench_simulator.py``)."""
-    if mdl.Hx.size > 0:
-        return _steps_held(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
-    return _steps_plain(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work)
+# The loop of a model with hinge holds is ``held_core._steps_held``: two loops, not one with a
+# branch inside, which cost every bridge without hinges 40-50 % of its speed (measured,
+# scripts/bench_simulator.py). Each entry point takes the model's hold flag ``held``
+# (``layout.hold_flag``: None, or ``layout.HELD``, typed ``none`` or ``Literal[bool](True)``) and
+# calls the loop under an ``if held is None:`` of its own body: numba prunes that branch by the
+# argument's type before it inlines anything, so an entry point inlines, types and compiles only
+# the loop its model needs (both in every entry point had made the first call on an empty cache
+# 2-3x slower, issue 20). Not behind one inlined dispatcher: that would still inline both loops
+# into it and prune only afterwards, and numba's inliner copies a callee's IR once per block,
+# which was most of the untyped passes' time (cProfile of run_steps' untyped pipeline).
 
 
 #: spacing of the per-chunk work rows of ``run_batch`` (no two threads write to one cache line)
@@ -194,23 +195,25 @@ def hist_row(hist, t):  # pragma: no cover
 # (``StepModel(*mdl)``: free): numba's dispatcher types a plain tuple in C, a NamedTuple in
 # Python, about 1.5 us more per record and call.
 @njit(cache=True, _nrt=False)
-def run_steps(mdl, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
+def run_steps(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, hist, cache, work):  # fmt: skip
     """Advance one bridge ``w.size`` steps from ``z`` (updated in place with ``f_prev``,
     ``status`` and the sliding velocities ``v``).
 
-    ``mdl`` is the ``StepModel``; ``w[k]`` is ag at the end of step k, ``cap_mult[k]`` the
-    multipliers; the rows of the ``History`` ``hist`` receive the states, forces, status, sliding
-    velocities and solver counts; ``cache`` is the bridge's ``SolverCache``, ``work`` its
-    ``SolverWork`` (the records as plain tuples). Returns the last ag (the next call's
-    ``w_prev``), or NaN if the state is out of range at the end.
+    ``mdl`` is the ``StepModel``, ``held`` its hold flag (``layout.hold_flag``); ``w[k]`` is ag at
+    the end of step k, ``cap_mult[k]`` the multipliers; the rows of the ``History`` ``hist`` receive
+    the states, forces, status, sliding velocities and solver counts; ``cache`` is the bridge's
+    ``SolverCache``, ``work`` its ``SolverWork`` (the records as plain tuples). Returns the last ag
+    (the next call's ``w_prev``), or NaN if the state is out of range at the end.
     """
-    return _steps(StepModel(*mdl), z, f_prev, w_prev, status, v, w, cap_mult, History(*hist),
-                  SolverCache(*cache), SolverWork(*work))  # fmt: skip
+    m, h, c, wk = StepModel(*mdl), History(*hist), SolverCache(*cache), SolverWork(*work)
+    if held is None:  # pruned by the type of held (see above)
+        return _steps_plain(m, z, f_prev, w_prev, status, v, w, cap_mult, h, c, wk)
+    return _steps_held(m, z, f_prev, w_prev, status, v, w, cap_mult, h, c, wk)
 
 
 @njit(cache=True, _nrt=False)
-def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist,
-                 work):  # fmt: skip  # pragma: no cover
+def _batch_chunk(lo, hi, t, mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache,
+                 hist, work):  # fmt: skip  # pragma: no cover
     """Bridges ``lo ... hi - 1`` of ``run_batch`` with the work rows ``t``."""
     m = StepModel(*mdl)
     c = SolverCache(*cache)
@@ -219,8 +222,12 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
     its = h.iters
     bad = 0
     for b in range(lo, hi):
-        wb = _steps(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
-                    cache_row(c, b), wk)  # fmt: skip
+        if held is None:  # pruned by the type of held (see above)
+            wb = _steps_plain(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                              cache_row(c, b), wk)  # fmt: skip
+        else:
+            wb = _steps_held(m, z[b], f_prev[b], w_prev[b], status[b], v[b], w[b], cap_mult[b], h,
+                             cache_row(c, b), wk)  # fmt: skip
         w_prev[b] = wb
         if wb != wb:  # NaN: out of range
             bad += 1
@@ -232,22 +239,23 @@ def _batch_chunk(lo, hi, t, mdl, z, f_prev, w_prev, status, v, w, cap_mult, iter
 
 
 @njit(cache=True, parallel=True)
-def run_batch(mdl, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_chunks, hist,
+def run_batch(mdl, held, z, f_prev, w_prev, status, v, w, cap_mult, iters, cache, n_chunks, hist,
               work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges.
 
-    Per bridge b: state ``z[b]``, ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is out of range
-    at the end), ``status[b]``, ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers
-    ``cap_mult[b, k]``, LU cache row ``b`` of ``cache``; ``iters[b]`` sums the solver counts.
-    The bridges are split into ``n_chunks`` contiguous chunks (one per thread), chunk ``c``
-    using row ``c * CHUNK_STRIDE`` of the ``History`` rows ``hist`` (each ``(rows, >=
-    w.shape[1], ...)``) and of the ``SolverWork`` rows ``work``. Only the final state is kept.
-    The records (``StepModel``, ``SolverCache``, ``History``, ``SolverWork``) as plain tuples.
-    Returns the number of bridges whose state is out of range.
+    ``held`` is the model's hold flag (``layout.hold_flag``). Per bridge b: state ``z[b]``,
+    ``f_prev[b]``, ``w_prev[b]`` (NaN if its state is out of range at the end), ``status[b]``,
+    ``v[b]`` (updated in place), ag ``w[b, k]``, multipliers ``cap_mult[b, k]``, LU cache row ``b``
+    of ``cache``; ``iters[b]`` sums the solver counts. The bridges are split into ``n_chunks``
+    contiguous chunks (one per thread), chunk ``c`` using row ``c * CHUNK_STRIDE`` of the
+    ``History`` rows ``hist`` (each ``(rows, >= w.shape[1], ...)``) and of the ``SolverWork`` rows
+    ``work``. Only the final state is kept. The records (``StepModel``, ``SolverCache``,
+    ``History``, ``SolverWork``) as plain tuples. Returns the number of bridges whose state is out
+    of range.
     """
     nb = z.shape[0]
     bad = 0
     for c in prange(n_chunks):
-        bad += _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev,
-                     w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip
+        bad += _batch_chunk(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, held, z,
+                            f_prev, w_prev, status, v, w, cap_mult, iters, cache, hist, work)  # fmt: skip
     return bad

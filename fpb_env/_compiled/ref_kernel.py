@@ -12,8 +12,9 @@ VP and DB are the output rows ``rows`` (``(n_dof, 2 n_piers)``: the VP rows, the
 rows, already in the stepper's own coordinates, so ``y = z[:n_dof] @ rows``). The runs are
 split into ``n_chunks`` contiguous chunks run on threads; chunk ``c`` uses row
 ``c * CHUNK_STRIDE`` of the per-chunk scratch (state, capacity block, LU cache, ``History``
-block and ``SolverWork``), so nothing is allocated per run. The stepping is ``kernel._steps``,
-the one core of the simulator, the batch and the envs. A run whose state leaves the range
+block and ``SolverWork``), so nothing is allocated per run. The stepping is ``kernel._steps_plain``
+(or ``held_core._steps_held`` for a model with hinge holds), the one core of the simulator, the
+batch and the envs. A run whose state leaves the range
 gets ``out[r] = NaN`` (the caller raises).
 """
 
@@ -24,13 +25,14 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from numba import njit
 
-from .kernel import CHUNK_STRIDE, _steps, cache_row, hist_row, work_row
+from .held_core import _steps_held
+from .kernel import CHUNK_STRIDE, _steps_plain, cache_row, hist_row, work_row
 from .layout import History, SolverCache, SolverWork, StepModel
 
 
 @njit(cache=True, _nrt=False, nogil=True)
-def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, status, v, capb,
-               cache, hist, work):  # fmt: skip  # pragma: no cover
+def _ref_chunk(lo, hi, t, mdl, held, w, n, cap, rows, n_piers, device, out, z, f, status, v,
+               capb, cache, hist, work):  # fmt: skip  # pragma: no cover
     """Runs ``lo ... hi - 1`` of ``reference_peaks`` with the scratch rows ``t``."""
     m = StepModel(*mdl)
     c = cache_row(SolverCache(*cache), t)
@@ -62,7 +64,11 @@ def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, stat
         k0 = 0
         while k0 < n[r]:
             kk = min(block, n[r] - k0)
-            w_prev = _steps(m, zt, ft, w_prev, st, vt, w[r, k0 + 1 : k0 + 1 + kk], cb[:kk], h, c, wk)
+            wk0 = w[r, k0 + 1 : k0 + 1 + kk]
+            if held is None:  # pruned by the type of held (kernel: one loop per entry point)
+                w_prev = _steps_plain(m, zt, ft, w_prev, st, vt, wk0, cb[:kk], h, c, wk)
+            else:
+                w_prev = _steps_held(m, zt, ft, w_prev, st, vt, wk0, cb[:kk], h, c, wk)
             if w_prev != w_prev:  # NaN: out of range
                 break
             for k in range(kk):
@@ -88,22 +94,23 @@ def _ref_chunk(lo, hi, t, mdl, w, n, cap, rows, n_piers, device, out, z, f, stat
     return 0
 
 
-def reference_peaks(mdl, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, status, v, capb,
-                    cache, hist, work):  # fmt: skip
+def reference_peaks(mdl, held, w, n, cap, rows, n_piers, device, out, n_chunks, z, f, status, v,
+                    capb, cache, hist, work):  # fmt: skip
     """The peaks ``out`` (R, 3) of R constant-capacity runs (see the module doc).
 
-    ``mdl`` the ``StepModel``; ``w`` (R, >= max(n) + 1) ag [m/s^2]; ``n`` (R,) int64 steps per
-    run; ``cap`` (R, q) multipliers; ``rows`` (n_dof, 2 n_piers); ``device`` the friction
-    element of the device force (-1: none); per-chunk scratch ``z`` (rows, 2n), ``f``,
-    ``status`` (int8), ``v``, ``capb`` (rows, block, q), ``cache`` (``SolverCache`` rows),
-    ``hist`` (``History`` rows of ``block`` steps) and ``work`` (``SolverWork`` rows), the
-    records as plain tuples. The ``n_chunks`` chunks run on Python threads (``_ref_chunk``
-    releases the GIL): a reference run is a whole record, so a thread's start-up is nothing
-    beside it, and a ``prange`` wrapper cost 10-30 s of compilation on a cold cache.
+    ``mdl`` the ``StepModel``, ``held`` its hold flag (``layout.hold_flag``); ``w`` (R, >=
+    max(n) + 1) ag [m/s^2]; ``n`` (R,) int64 steps per run; ``cap`` (R, q) multipliers; ``rows``
+    (n_dof, 2 n_piers); ``device`` the friction element of the device force (-1: none);
+    per-chunk scratch ``z`` (rows, 2n), ``f``, ``status`` (int8), ``v``, ``capb`` (rows, block,
+    q), ``cache`` (``SolverCache`` rows), ``hist`` (``History`` rows of ``block`` steps) and
+    ``work`` (``SolverWork`` rows), the records as plain tuples. The ``n_chunks`` chunks run on
+    Python threads (``_ref_chunk`` releases the GIL): a reference run is a whole record, so a
+    thread's start-up is nothing beside it, and a ``prange`` wrapper cost 10-30 s of compilation
+    on a cold cache.
     """
     R = w.shape[0]
     n_chunks = max(1, min(int(n_chunks), R))
-    args = (mdl, w, n, cap, rows, int(n_piers), int(device), out, z, f, status, v, capb, cache, hist, work)
+    args = (mdl, held, w, n, cap, rows, int(n_piers), int(device), out, z, f, status, v, capb, cache, hist, work)
     bounds = [(c * R // n_chunks, (c + 1) * R // n_chunks, c * CHUNK_STRIDE) for c in range(n_chunks)]
     if n_chunks == 1:
         _ref_chunk(*bounds[0], *args)
