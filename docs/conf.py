@@ -57,6 +57,10 @@ napoleon_numpy_docstring = True
 napoleon_use_rtype = False
 
 nitpicky = False  # type hints name numpy/gymnasium classes that have no inventory here
+# shape names in the docstrings ("(n_dof, n_friction)", a "Task") match attributes of several
+# classes (StructuralModel and BiaxialModel, the studies' and the control suite's Task): the
+# ambiguity warnings are about those words, not broken links
+suppress_warnings = ["ref.python"]
 
 
 def _env_doc_pointer(app, what, name, obj, options, lines):

@@ -2,8 +2,7 @@
 
     fpb-env compare --records --fema nearfield --out /tmp/compare
     fpb-env compare                     # short run on built-in synthetic motions (< 1 min)
-    fpb-env compare --headroom --task fpb_env/FPBBridgeRecentre-v0 --out headroom.json
-                                        # a task's headroom table (agents.headroom)
+    fpb-env compare --headroom --task fpb_env/FPBBridgeRecentre-v0 --out headroom.json  # agents.headroom
 
 Controllers: the conventional bridge (a simulated baseline, no device), the isolated and hinged
 bridges (device levels 0 and 1), a passive device at every constant level of
