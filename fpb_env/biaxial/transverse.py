@@ -39,12 +39,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._threads import single_blas
-from ..model.assembly import damping_matrix
+from ..model.assembly import model_from_mesh
 from ..model.bridge import BridgeSpec
 from ..model.elements import frame_mass, frame_stiffness
 from ..model.mesh import Mesh, _abutments, _piers
-from ..model.reduction import condense, excited_dofs, global_matrices, ground_load, output_maps
-from ..model.structural import StructuralModel, check_matrices
+from ..model.structural import StructuralModel
 
 PLAN = np.pi / 2  # the deck elements' angle in the frame routines: their "ux" is then the bending DOF
 
@@ -108,31 +107,4 @@ def assemble_transverse(spec: BridgeSpec) -> StructuralModel:
     ValueError
         If ``spec`` has pier hinges.
     """
-    mesh = build_transverse_mesh(spec)
-    K, M, B_all = global_matrices(mesh)
-    E_all, _restrained, free = ground_load(spec, mesh, M)
-    a_idx = excited_dofs(mesh, K, M, E_all, B_all, free)
-    T, massive, Kc, Mc, Bc, Ec = condense(K, M, B_all, E_all, a_idx)
-    labels = tuple(mesh.dofs.labels[a_idx[i]] for i in massive)
-    influence = np.array([lab.endswith(".ux") for lab in labels], dtype=float)
-    outputs, out_labels = output_maps(spec, mesh, K, a_idx, T)
-    damping = damping_matrix(spec, Mc, Kc)
-    check_matrices(Mc, Kc)
-    return StructuralModel(
-        spec=spec,
-        mass=Mc,
-        damping=damping,
-        stiffness=Kc,
-        friction_location=Bc,
-        ground_load=Ec,
-        influence=influence,
-        dof_labels=labels,
-        friction=tuple(mesh.friction),
-        outputs=outputs,
-        output_labels=out_labels,
-        bearing_of_pier=tuple(mesh.bearing_of_pier),
-        device_index=mesh.device_index,
-        hinge_of_pier=tuple(mesh.hinge_of_pier),
-        hinges=(None,) * spec.n_piers,
-        hinge_sliders=tuple(tuple(s) for s in mesh.hinge_sliders),
-    )
+    return model_from_mesh(spec, build_transverse_mesh(spec))

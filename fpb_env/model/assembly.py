@@ -37,13 +37,18 @@ from .reduction import condense, excited_dofs, global_matrices, ground_load, out
 from .structural import FrictionElement, StructuralModel, check_matrices
 
 __all__ = ["FrictionElement", "StructuralModel", "assemble", "bearing_loads", "check_matrices",
-           "damping_matrix", "static_deck_reactions"]  # fmt: skip
+           "damping_matrix", "model_from_mesh", "static_deck_reactions"]  # fmt: skip
 
 
 @single_blas
 def assemble(spec: BridgeSpec) -> StructuralModel:
     """Assemble M, C, K, B, E and the output maps of a bridge (see the module docstring)."""
-    mesh = build_mesh(spec)  # deck, piers and bearings, abutments
+    return model_from_mesh(spec, build_mesh(spec))  # deck, piers and bearings, abutments
+
+
+def model_from_mesh(spec: BridgeSpec, mesh) -> StructuralModel:
+    """The kept-DOF model of a built mesh (the reduction steps of :func:`assemble`; also the
+    transverse model of :mod:`fpb_env.biaxial.transverse`, whose mesh differs)."""
     K, M, B_all = global_matrices(mesh)
     E_all, _restrained, free = ground_load(spec, mesh, M)
     a_idx = excited_dofs(mesh, K, M, E_all, B_all, free)
