@@ -35,10 +35,13 @@ V1_ENV_KWARGS: dict[str, dict[str, Any]] = {
 }
 V1_IDS: tuple[str, ...] = tuple(V1_ENV_KWARGS)
 #: the control suite's task ids (``fpb_env.benchmark.tasks``): their own entry points, no native
-#: vector env (``fpb_env.envs.recentre``)
+#: vector env (``fpb_env.envs.recentre``, ``fpb_env.envs.yielding``)
 TASK_ENVS: dict[str, tuple[str, dict[str, Any]]] = {
     "fpb_env/FPBBridgeRecentre-v0": ("fpb_env.envs.recentre:FPBBridgeRecentreEnv",
                                      {"control": "friction", **V1_KWARGS}),
+    # the bridge is fpb_env.benchmark.tasks.YIELD_BRIDGE (the references' too)
+    "fpb_env/FPBBridgeYield-v0": ("fpb_env.envs.yielding:FPBBridgeYieldEnv",
+                                  {"control": "abutment", **V1_KWARGS, "bridge": {"pier_hinge": "non_ductile"}}),
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_KWARGS)
 #: the bidirectional bridge (issue 21): both abutment devices, the FEMA P695 far-field pairs

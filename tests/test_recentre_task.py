@@ -97,7 +97,7 @@ def test_recentre_env_refuses_another_reward():
 
 
 def test_task_registry():
-    assert set(TASKS) == {"fpb_env/FPBBridge-v1", "fpb_env/FPBBridgeFriction-v1", RECENTRE_ENV}
+    assert {"fpb_env/FPBBridge-v1", "fpb_env/FPBBridgeFriction-v1", RECENTRE_ENV} <= set(TASKS)  # and later tasks
     for env_id, tk in TASKS.items():
         assert tk.env_id == env_id and gym.spec(env_id) is not None
         assert not set(tk.train) & set(tk.test)

@@ -8,9 +8,9 @@ best passive setting, beside the training-tuned passive and the non-causal oracl
 * :mod:`~agents.headroom.cli` -- ``fpb-env compare --headroom --task ID``.
 """
 
-from .grids import PASSIVE, Candidate, causal, load_split
+from .grids import PASSIVE, Candidate, causal, load_split, passive
 from .laws import DeviceLaw, FrictionLaw, StructuredLaw
 from .table import ROWS, headroom, table_text
 
 __all__ = ["PASSIVE", "ROWS", "Candidate", "DeviceLaw", "FrictionLaw", "StructuredLaw", "causal", "headroom",
-           "load_split", "table_text"]
+           "load_split", "passive", "table_text"]

@@ -16,7 +16,7 @@ from fpb_env.benchmark.cache import ResultCache
 from fpb_env.benchmark.tasks import task as get_task
 from fpb_env.commands.outputs import UsageError, check_output_dir, fail
 
-from .grids import ORACLE_EXTRA, PASSIVE, causal, load_split
+from .grids import ORACLE_EXTRA, causal, load_split, passive
 from .table import headroom, table_text
 
 
@@ -47,7 +47,8 @@ def run(args: Any) -> int:
     except (ValueError, ImportError, OSError) as exc:
         return fail(exc)
     cache = None if args.no_cache else ResultCache(args.cache)
-    res = headroom(tk, train, test, PASSIVE[tk.channel], causal(tk.channel), oracle_extra=ORACLE_EXTRA[tk.channel],
+    res = headroom(tk, train, test, passive(tk.channel, tk.env_id), causal(tk.channel, tk.env_id),
+                   oracle_extra=ORACLE_EXTRA[tk.channel],
                    cache=cache, n_boot=args.bootstrap)
     res["seconds"]["total"] = time.perf_counter() - t0
     print(table_text(res))

@@ -16,6 +16,15 @@ Causal (:func:`causal`), small grids on purpose (the cost limit: a task's table 
   displacement; state feedback on the deck velocity ``|v|`` (``min((|v| / x_ref)^exponent, 1)`` with
   x_ref 0.25, 0.5, 1 m/s and exponent 0.5, 1; and half of it at 0.5 m/s): 21 laws.
 
+Per task (:data:`TASK_PASSIVE`, :data:`TASK_CAUSAL`, added to the channel's grids by
+:func:`passive` and :func:`causal`):
+
+* ``fpb_env/FPBBridgeYield-v0`` (yielding piers) -- the passive device levels 0.18, 0.25, 0.35,
+  0.4 and 0.7 (its best constants are higher than v1's); ratchets on the observed peak pier
+  ductility with a floor (``clip(level_ref mu_obs^exponent, level_min, 1)``: level_min 0.08,
+  0.12 x level_ref 0.3, 0.5 x exponent 1, 2) and stronger intensity ratchets (level_ref 0.16,
+  0.2 x exponent 1, 1.5 at 0.3 g): 12 more laws.
+
 Units: levels [-]; ``pga_ref`` [g]; ``quiet`` [s]; the signals' (``agents.headroom.laws``).
 """
 
@@ -68,8 +77,34 @@ ORACLE_EXTRA: dict[str, list[Candidate]] = {
 }
 
 
-def causal(channel: str) -> list[Candidate]:
-    """The causal laws of a channel (module doc)."""
+YIELD_ENV = "fpb_env/FPBBridgeYield-v0"
+#: more passive settings of a task (env id -> settings), in both its passive grid and its oracle
+TASK_PASSIVE: dict[str, list[Candidate]] = {
+    YIELD_ENV: [Candidate(ConstantLevel, {"level": lv}) for lv in (0.18, 0.25, 0.35, 0.4, 0.7)],
+}
+#: more causal laws of a task (env id -> laws)
+TASK_CAUSAL: dict[str, list[Candidate]] = {
+    YIELD_ENV: [
+        *_product(DeviceLaw, signal=("pier_ductility_peak",), level_ref=(0.3, 0.5), exponent=(1.0, 2.0),
+                  x_ref=(1.0,), level_min=(0.08, 0.12)),
+        *_product(IntensityRatchet, level_ref=(0.16, 0.2), exponent=(1.0, 1.5), pga_ref=(0.3,)),
+    ],
+}  # fmt: skip
+
+
+def passive(channel: str, task_id: str | None = None) -> list[Candidate]:
+    """The passive settings of a channel (:data:`PASSIVE`), with the task's own
+    (:data:`TASK_PASSIVE`) sorted in by level."""
+    grid = [*PASSIVE[channel], *TASK_PASSIVE.get(task_id, [])]
+    return sorted(grid, key=lambda c: c.params.get("level", 0.0))
+
+
+def causal(channel: str, task_id: str | None = None) -> list[Candidate]:
+    """The causal laws of a channel, then the task's own (:data:`TASK_CAUSAL`; module doc)."""
+    return [*_causal(channel), *TASK_CAUSAL.get(task_id, [])]
+
+
+def _causal(channel: str) -> list[Candidate]:
     if channel == "device":
         return [
             *_product(IntensityRatchet, level_ref=(0.06, 0.08, 0.10, 0.12), exponent=(0.25, 0.5, 1.0),

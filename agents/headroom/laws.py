@@ -5,8 +5,8 @@ One law, :class:`StructuredLaw` (:class:`DeviceLaw` drives the abutment device,
 :class:`FrictionLaw` the bearing friction), vectorised over the rows as the classical laws of
 :mod:`agents.semi_active`:
 
-    s = min(level_ref (x / x_ref)^exponent, level_max)        while shaking
-    s = release                                               once the shaking is over
+    s = clip(level_ref (x / x_ref)^exponent, level_min, level_max)   while shaking
+    s = release                                                    once the shaking is over
 
 with ``x`` one of :data:`SIGNALS`:
 
@@ -14,7 +14,9 @@ with ``x`` one of :data:`SIGNALS`:
   ``|ag|`` [g], :class:`agents.adaptive.IntensityRatchet`'s), ``pier_shear_peak`` (the observed
   running peak pier shear / (0.1 W_ref) [-]), ``deck_disp_peak`` (observed running peak deck
   displacement [m]), ``arias`` (the running integral of ag^2 dt [m^2/s^3], the Arias intensity
-  without its pi / 2g);
+  without its pi / 2g), ``pier_ductility_peak`` (the observed running peak displacement
+  ductility of the yielding piers [-], the ``peak_pier_ductility`` entry of a bridge with pier
+  hinges);
 * the state (state-feedback levels) -- ``deck_disp`` (the deck-end displacement ``|u|`` [m]) and
   ``deck_vel`` (the deck-end velocity ``|v|`` [m/s]) now.
 
@@ -39,9 +41,11 @@ from fpb_env.units import STANDARD_GRAVITY
 
 from ..base import Controller
 
-SIGNALS = ("ground_acc_peak", "pier_shear_peak", "deck_disp_peak", "arias", "deck_disp", "deck_vel")
+SIGNALS = ("ground_acc_peak", "pier_shear_peak", "deck_disp_peak", "arias", "deck_disp", "deck_vel",
+           "pier_ductility_peak")
 _ENTRY = {"ground_acc_peak": "ground_acc", "pier_shear_peak": "peak_pier_shear", "deck_disp_peak": "peak_deck_disp",
-          "arias": "ground_acc", "deck_disp": "deck_disp", "deck_vel": "deck_vel"}  # fmt: skip
+          "arias": "ground_acc", "deck_disp": "deck_disp", "deck_vel": "deck_vel",
+          "pier_ductility_peak": "peak_pier_ductility"}  # fmt: skip
 
 
 class StructuredLaw(Controller):
@@ -61,6 +65,8 @@ class StructuredLaw(Controller):
         Reference value of the signal (its units), > 0.
     level_max : float
         Highest level while shaking [-], in [0, 1].
+    level_min : float
+        Lowest level while shaking [-], in [0, level_max] (a floor under the ratchet).
     release : float or None
         Level [-] once the shaking is over; None: never released.
     quiet : float
@@ -76,7 +82,7 @@ class StructuredLaw(Controller):
     def __init__(self, env: Any = None, signal: str = "ground_acc_peak", level_ref: float = 0.1,
                  exponent: float = 0.0, x_ref: float = 0.3, level_max: float = 1.0,
                  release: float | None = None, quiet: float = 3.0, quiet_frac: float = 0.1,
-                 control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
+                 control_dt: float | None = None, level_min: float = 0.0, **layout: Any) -> None:  # fmt: skip
         if signal not in SIGNALS:
             raise ValueError(f"signal must be one of {SIGNALS}, got {signal!r}")
         self.params = {"signal": signal, "level_ref": check.number("level_ref", level_ref, low=0.0, high=1.0),
@@ -86,6 +92,8 @@ class StructuredLaw(Controller):
                        "release": None if release is None else check.number("release", release, low=0.0, high=1.0),
                        "quiet": check.positive("quiet", quiet),
                        "quiet_frac": check.number("quiet_frac", quiet_frac, low=0.0, high=1.0, low_open=True)}
+        if level_min:  # only a set floor is a parameter (the existing laws' params stay as they were)
+            self.params["level_min"] = check.number("level_min", level_min, low=0.0, high=self.params["level_max"])
         self.requires = tuple(dict.fromkeys(("ground_acc", _ENTRY[signal])))
         super().__init__(env, **layout)
         if control_dt is None:
@@ -101,6 +109,8 @@ class StructuredLaw(Controller):
             np.maximum(x, np.abs(ag) / STANDARD_GRAVITY, out=x)
         elif sig == "arias":
             x += ag * ag * self.control_dt
+        elif sig == "pier_ductility_peak":  # the entry's own value: the ductility [-], not metres
+            x[:] = obs[:, self._col["peak_pier_ductility"]]
         elif sig == "pier_shear_peak":
             x[:] = self.value(obs, "peak_pier_shear") / (0.1 * W_REFERENCE)
         else:  # the observed running peak, or the state now
@@ -115,7 +125,7 @@ class StructuredLaw(Controller):
             s = np.full(x.shape, p["level_ref"])
         else:
             s = p["level_ref"] * (x / p["x_ref"]) ** p["exponent"]
-        s = np.minimum(s, p["level_max"])
+        s = np.minimum(np.maximum(s, p.get("level_min", 0.0)), p["level_max"])
         if p["release"] is not None:
             st = self._state
             np.maximum(st["a_max"], np.abs(ag), out=st["a_max"])

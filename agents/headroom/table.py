@@ -54,6 +54,9 @@ def _scores(task: Task, eps, refs, terms: dict) -> dict[str, float]:
                             "J3/J3_iso": m["J3"] * inverse(ref["isolated"]["J3"]),
                             "J9/J9_hinged": (m["J9"] / fh if fh > 0 else math.inf) if m["J9"] > 0 else 0.0,
                             "residual_bearing_disp_m": m.get("residual_bearing_disp", float("nan"))}
+        if task.bridge is not None and math.isfinite(m.get("pier_ductility", math.nan)):  # yielding piers
+            terms[ep.record].update({"pier_ductility": m["pier_ductility"],
+                                     "residual_drift_%": 100.0 * m["residual_drift_ratio"]})
     return {ep.record: float(task.score(ep.measures, refs[ep.record])) for ep in eps}
 
 
@@ -98,7 +101,7 @@ def headroom(task: Task, train: Sequence, test: Sequence, passive: Sequence[Cand
         raise ValueError(f"training and test records share names {sorted(clash)[:3]}")
     secs: dict[str, float] = {}
     t0 = time.perf_counter()
-    refs = references([*train, *test], conventional=False, cache=cache)
+    refs = references([*train, *test], conventional=False, cache=cache, bridge=task.bridge)
     secs["references"] = time.perf_counter() - t0
     log(f"references of {len(train) + len(test)} records in {secs['references']:.1f} s")
     test_names = [g.name for g in test]

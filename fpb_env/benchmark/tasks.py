@@ -37,13 +37,51 @@ standard's text itself was not available to check here. The AASHTO Guide Specifi
 Seismic Isolation Design (2010/2014, art. 12.2) state the restoring requirement as a period or
 a force increment, not as a displacement.
 
-Units: ``RESIDUAL_LIMIT`` [m]; the scores [-].
+* ``fpb_env/FPBBridgeYield-v0`` -- yielding piers: the abutment device of ``FPBBridge-v1`` on
+  the paper bridge with both piers on non-ductile (pre-1971) column hinges
+  (``bridge={"pier_hinge": "non_ductile"}``), whose criterion adds the piers' damage to v1's
+  terms, with v1's weight 1/3:
+
+      score = (J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged
+               + max(mu - 1, 0) / (mu_lim - 1) + theta_r / theta_r,lim) / 3
+
+  ``mu`` the peak displacement ductility demand over the piers (the measures' ``pier_ductility``:
+  peak ``|DP| / Delta_y``, ``Delta_y = M_y h^2 / 3EI``), ``theta_r`` the residual drift ratio
+  (``residual_drift_ratio``: ``|DP| / h`` at the window's end), ``mu_lim`` =
+  :data:`DUCTILITY_LIMIT`, ``theta_r,lim`` = :data:`DRIFT_LIMIT`. The references (J1_iso, J3_iso,
+  J9_hinged) are those of the same hinged-pier bridge (:attr:`Task.bridge`), as the env's reward
+  computes them. The ductility term counts the plastic part of the drift only (0 while the pier
+  is elastic, 1 at the limit), so the term is damage, not a second pier-shear term.
+
+The ductility limit, 1.5. The substructure of an isolated bridge is designed to stay essentially
+elastic: the AASHTO Guide Specifications for Seismic Isolation Design (2010/2014) design it with
+a response modification factor R = 1.5 and EN 1998-2:2005 (chapter 7, isolated bridges) with a
+behaviour factor q <= 1.5 ("limited ductile"); by the equal-displacement rule the displacement
+ductility demand is about R, so mu_lim = 1.5. It also fits the column: as-built circular
+columns with lap-spliced bars in the hinge zone lost strength at displacement ductility of
+about 1.5 in the UCSD tests (Chai, Priestley & Seible 1991, "Seismic retrofit of circular bridge
+columns for enhanced flexural performance", ACI Struct. J. 88(5):572-584). Caltrans SDC's
+mu_D <= 4 (single-column bents) is for new ductile columns and does not apply to this one. All
+three are cited from memory; none of the texts was available here to check.
+
+The residual drift limit, 1 %. The Japan Road Association's Specifications for Highway Bridges,
+Part V Seismic Design (1996, kept in 2002), bound the residual displacement of a pier after the
+design earthquake by 1/100 of its height (from the pier base to the superstructure's centre of
+inertia; here the pier height), the limit set after the 1995 Kobe earthquake, when piers left
+leaning by more than about 1.75 % had to be demolished (Kawashima, MacRae, Hoshikuma & Nagaya
+1998, "Residual displacement response spectrum", J. Struct. Eng. 124(5):523-530). Cited from
+memory, not re-read here.
+
+Units: ``RESIDUAL_LIMIT`` [m]; ``DUCTILITY_LIMIT``, ``DRIFT_LIMIT`` and the scores [-].
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from .criterion import record_score
 from .settings import DEVICE_ENV_V1, FRICTION_ENV_V1
@@ -53,6 +91,15 @@ RECENTRE_ENV = "fpb_env/FPBBridgeRecentre-v0"
 #: paper's bearing (EN 1998-2 7.7.1's ``d_r = F_0 / K_p``; module notes)
 RESIDUAL_LIMIT = 0.0374 * 0.778
 RESIDUAL_KEY = "residual_bearing_disp"  # the measures' entry [m]
+
+YIELD_ENV = "fpb_env/FPBBridgeYield-v0"
+#: the yielding-pier task's bridge (the env's ``bridge`` argument, and the references')
+YIELD_BRIDGE = {"pier_hinge": "non_ductile"}
+#: [-] the displacement ductility limit of the yielding-pier task (module notes)
+DUCTILITY_LIMIT = 1.5
+#: [-] the residual drift ratio limit of the yielding-pier task, 1 % (module notes)
+DRIFT_LIMIT = 0.01
+DUCTILITY_KEY, DRIFT_KEY = "pier_ductility", "residual_drift_ratio"  # the measures' entries [-]
 
 #: the record sets of the splits (loaded by ``agents.headroom.records``): 8 synthetic
 #: Clough-Penzien motions (seeds 1000-1007), the FEMA P695 far-field set and its validation
@@ -66,6 +113,23 @@ def recentre_score(row: Mapping[str, float], ref: Mapping[str, Mapping[str, floa
     """The re-centring task's per-record score: :func:`record_score` plus
     ``residual_bearing_disp / (3 RESIDUAL_LIMIT)`` (``row``: raw criteria with the residual [m])."""
     return record_score(row, ref) + float(row[RESIDUAL_KEY]) / (3.0 * RESIDUAL_LIMIT)
+
+
+def damage_terms(ductility: float, drift_ratio: float) -> float:
+    """The yielding-pier task's damage terms ``(max(mu - 1, 0) / (mu_lim - 1) + theta_r /
+    theta_r,lim) / 3`` [-] of the peak ductility ``mu`` [-] and the residual drift ratio [-]."""
+    mu, drift = float(ductility), float(drift_ratio)
+    if not (np.isfinite(mu) and np.isfinite(drift)):
+        raise ValueError(f"the damage terms need a finite pier ductility and residual drift ratio (a bridge "
+                         f"with pier hinges), got {mu!r} and {drift!r}")  # fmt: skip
+    return (max(mu - 1.0, 0.0) / (DUCTILITY_LIMIT - 1.0) + drift / DRIFT_LIMIT) / 3.0
+
+
+def yield_score(row: Mapping[str, float], ref: Mapping[str, Mapping[str, float]]) -> float:
+    """The yielding-pier task's per-record score: :func:`record_score` plus :func:`damage_terms`
+    of ``row["pier_ductility"]`` and ``row["residual_drift_ratio"]`` (``ref``: the hinged-pier
+    bridge's references)."""
+    return record_score(row, ref) + damage_terms(row[DUCTILITY_KEY], row[DRIFT_KEY])
 
 
 @dataclass(frozen=True)
@@ -87,6 +151,9 @@ class Task:
         The record sets of each split (:data:`TRAIN_SETS` ...).
     criterion : str
         The criterion as a formula (docs).
+    bridge : dict or None
+        The env's ``bridge`` argument (its registration's), which the references are run on
+        (:func:`fpb_env.benchmark.references`); None: the default bridge.
     """
 
     env_id: str
@@ -97,6 +164,7 @@ class Task:
     validation: tuple[str, ...] = VALIDATION_SETS
     test: tuple[str, ...] = TEST_SETS
     criterion: str = ""
+    bridge: Any = None
 
 
 TASKS: dict[str, Task] = {
@@ -107,6 +175,10 @@ TASKS: dict[str, Task] = {
     RECENTRE_ENV: Task(RECENTRE_ENV, "re-centring with bearing friction", recentre_score, "friction",
                        criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + D_r/D_r,lim) / 3, "
                                  f"D_r,lim = {RESIDUAL_LIMIT:.4f} m"),
+    YIELD_ENV: Task(YIELD_ENV, "abutment device, yielding non-ductile piers", yield_score, "device",
+                    criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + max(mu - 1, 0)/(mu_lim - 1) "
+                              f"+ theta_r/theta_r,lim) / 3, mu_lim = {DUCTILITY_LIMIT}, "
+                              f"theta_r,lim = {DRIFT_LIMIT:.0%}", bridge=YIELD_BRIDGE),
 }  # fmt: skip
 
 
