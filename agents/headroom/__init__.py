@@ -9,8 +9,8 @@ best passive setting, beside the training-tuned passive and the non-causal oracl
 """
 
 from .grids import PASSIVE, Candidate, causal, load_split, passive
-from .laws import DeviceLaw, FrictionLaw, StructuredLaw
+from .laws import DeviceLaw, FrictionLaw, PairLaw, StructuredLaw
 from .table import ROWS, headroom, table_text
 
-__all__ = ["PASSIVE", "ROWS", "Candidate", "DeviceLaw", "FrictionLaw", "StructuredLaw", "causal", "headroom",
+__all__ = ["PASSIVE", "ROWS", "Candidate", "DeviceLaw", "FrictionLaw", "PairLaw", "StructuredLaw", "causal", "headroom",
            "load_split", "passive", "table_text"]

@@ -16,6 +16,13 @@ Causal (:func:`causal`), small grids on purpose (the cost limit: a task's table 
   displacement; state feedback on the deck velocity ``|v|`` (``min((|v| / x_ref)^exponent, 1)`` with
   x_ref 0.25, 0.5, 1 m/s and exponent 0.5, 1; and half of it at 0.5 m/s): 21 laws.
 
+Both channels (``control="both"``, :class:`~agents.headroom.laws.PairLaw`): passive, the
+product of the device levels 0, 0.06, 0.1, 0.12, 0.16, 0.3 and the friction levels 0, 0.1, 0.3,
+0.5, 0.8, 1 (36 pairs); causal, every pair of five device laws (the constants 0.1 and 0.16, two
+intensity ratchets, a release after the strong shaking) and five friction laws (the constants
+0.5 and 0.8, two deck-velocity feedbacks, hold-then-release): 25 pairs (four of them two
+constants).
+
 Per task (:data:`TASK_PASSIVE`, :data:`TASK_CAUSAL`, added to the channel's grids by
 :func:`passive` and :func:`causal`):
 
@@ -37,7 +44,7 @@ from typing import Any
 
 from ..adaptive import IntensityRatchet
 from ..passive import ConstantFriction, ConstantLevel
-from .laws import DeviceLaw, FrictionLaw
+from .laws import DeviceLaw, FrictionLaw, PairLaw
 
 
 @dataclass(frozen=True)
@@ -56,6 +63,9 @@ class Candidate:
         """The setting as text (the table's)."""
         return self.label
 
+    def __str__(self) -> str:  # a Candidate inside another's params (PairLaw) shows as its label
+        return self.label
+
 
 def _product(factory, **axes) -> list[Candidate]:
     keys = list(axes)
@@ -64,9 +74,20 @@ def _product(factory, **axes) -> list[Candidate]:
 
 DEVICE_LEVELS = (0.0, 0.04, 0.06, 0.08, 0.09, 0.10, 0.11, 0.12, 0.13, 0.14, 0.16, 0.2, 0.3, 0.5, 1.0)
 FRICTION_LEVELS = tuple(k / 10 for k in range(11))
+#: the pairs' levels (``control="both"``): a coarser product of the two grids (the cost limit)
+PAIR_DEVICE_LEVELS = (0.0, 0.06, 0.1, 0.12, 0.16, 0.3)
+PAIR_FRICTION_LEVELS = (0.0, 0.1, 0.3, 0.5, 0.8, 1.0)
+
+
+def _pair(device: Candidate, friction: Candidate) -> Candidate:
+    return Candidate(PairLaw, {"device": device, "friction": friction})
+
+
 PASSIVE: dict[str, list[Candidate]] = {
     "device": [Candidate(ConstantLevel, {"level": lv}) for lv in DEVICE_LEVELS],
     "friction": [Candidate(ConstantFriction, {"level": lv}) for lv in FRICTION_LEVELS],
+    "both": [_pair(Candidate(ConstantLevel, {"level": d}), Candidate(ConstantFriction, {"level": f}))
+             for d in PAIR_DEVICE_LEVELS for f in PAIR_FRICTION_LEVELS],
 }
 
 
@@ -74,6 +95,7 @@ PASSIVE: dict[str, list[Candidate]] = {
 ORACLE_EXTRA: dict[str, list[Candidate]] = {
     "device": [],  # the device's oracle is refined by agents.oracle.oracle_constant instead
     "friction": [Candidate(ConstantFriction, {"level": k / 20}) for k in range(1, 20, 2)],
+    "both": [],
 }
 
 
@@ -131,7 +153,19 @@ def _causal(channel: str) -> list[Candidate]:
                       x_ref=(0.25, 0.5, 1.0)),
             Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 0.5, "exponent": 1.0, "x_ref": 0.5}),
         ]  # fmt: skip
-    raise ValueError(f"channel must be 'device' or 'friction', got {channel!r}")
+    if channel == "both":
+        dev = [Candidate(ConstantLevel, {"level": 0.1}), Candidate(ConstantLevel, {"level": 0.16}),
+               Candidate(IntensityRatchet, {"level_ref": 0.1, "exponent": 0.5, "pga_ref": 0.3}),
+               Candidate(IntensityRatchet, {"level_ref": 0.12, "exponent": 0.25, "pga_ref": 0.6}),
+               Candidate(DeviceLaw, {"signal": "ground_acc_peak", "level_ref": 0.12, "exponent": 0.0,
+                                     "release": 0.05, "quiet": 3.0})]
+        fric = [Candidate(ConstantFriction, {"level": 0.5}), Candidate(ConstantFriction, {"level": 0.8}),
+                Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0, "exponent": 0.5, "x_ref": 0.5}),
+                Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0, "exponent": 1.0, "x_ref": 0.25}),
+                Candidate(FrictionLaw, {"signal": "ground_acc_peak", "level_ref": 0.6, "exponent": 0.0,
+                                        "release": 0.0, "quiet": 2.0})]
+        return [_pair(d, f) for d in dev for f in fric]
+    raise ValueError(f"channel must be 'device', 'friction' or 'both', got {channel!r}")
 
 
 def load_set(name: str) -> list:
@@ -149,7 +183,7 @@ def load_set(name: str) -> list:
 
     if name == "farfield-val":
         return list(farfield_split()[1])
-    if name in ("farfield", "nearfield"):
+    if name in ("farfield", "nearfield", "nearfield_pulse", "nearfield_no_pulse"):
         return list(load_fema_p695(name))
     raise ValueError(f"unknown record set {name!r}")
 

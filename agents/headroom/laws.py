@@ -20,6 +20,9 @@ with ``x`` one of :data:`SIGNALS`:
 * the state (state-feedback levels) -- ``deck_disp`` (the deck-end displacement ``|u|`` [m]) and
   ``deck_vel`` (the deck-end velocity ``|v|`` [m/s]) now.
 
+:class:`PairLaw` runs a device law and a friction law together on an env with both channels
+(``control="both"``).
+
 ``exponent = 0`` is the constant ``level_ref``. The shaking is over when ``|ag|`` has stayed
 below ``quiet_frac`` times its running peak for ``quiet`` seconds (it restarts if strong shaking
 returns); ``release=None`` never releases. So ``FrictionLaw(level_ref=1, exponent=0,
@@ -145,3 +148,46 @@ class FrictionLaw(StructuredLaw):
     """:class:`StructuredLaw` on the bearing friction (one level for every bearing)."""
 
     drives = ("friction",)
+
+
+class PairLaw(Controller):
+    """A device law and a friction law together, on an env with ``control="both"``.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The env (both channels).
+    device, friction : Candidate
+        The two laws (``agents.headroom.grids.Candidate``: ``factory(env, **params)``), each
+        driving its own channel only (e.g. ``ConstantLevel`` and ``FrictionLaw``).
+
+    Each law keeps its own per-row state; the action is the device law's, with the friction
+    entries taken from the friction law's.
+    """
+
+    drives = ("device", "friction")
+
+    def __init__(self, env: Any = None, device: Any = None, friction: Any = None, **layout: Any) -> None:
+        if device is None or friction is None:
+            raise TypeError(f"PairLaw needs a device and a friction law, got device={device!r}, friction={friction!r}")
+        super().__init__(env, **layout)
+        self.laws = (device.factory(env, **device.params), friction.factory(env, **friction.params))
+        for law, ch in zip(self.laws, ("device", "friction"), strict=True):
+            if tuple(law.drives) != (ch,):
+                raise ValueError(f"PairLaw's {ch} law must drive the {ch!r} channel only, got {law!r}")
+        self.params = {"device": device.label, "friction": friction.label}
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:  # fmt: skip
+        """The device law's action with the friction law's friction entries (SB3 ``predict``)."""
+        a, _ = self.laws[0].predict(observation, state, episode_start, deterministic)
+        b, _ = self.laws[1].predict(observation, state, episode_start, deterministic)
+        s = self._slices["friction"]
+        a = a.copy()
+        a[..., s] = b[..., s]
+        return a, None
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Reset both laws' state (all rows, or those where ``mask`` is True)."""
+        for law in self.laws:
+            law.reset(mask)

@@ -53,6 +53,15 @@ a force increment, not as a displacement.
   computes them. The ductility term counts the plastic part of the drift only (0 while the pier
   is elastic, 1 at the limit), so the term is damage, not a second pier-shear term.
 
+* ``fpb_env/FPBBridgeCombined-v1`` -- the device and the bearing friction together on near-field
+  pulses: v1's criterion ``(J1 / J1_iso + J3 / J3_iso + J9 / J9_hinged) / 3`` (the id's return is
+  already minus it: ``tests/test_benchmark_reward.py``), tested on the FEMA P695 near-field
+  pulse records (:data:`PULSE_TEST_SETS`), tuned on the far-field and the near-field records
+  without a pulse (:data:`PULSE_TRAIN_SETS`). The criterion is defended as v1's: a velocity pulse
+  drives the isolators' displacement demand (J3) and, through the restoring force, the piers'
+  shear (J1); a stiffer device or more friction cuts the first and raises the abutment force
+  (J9) and the second. No residual or damage term is added: the bridge has elastic piers.
+
 The ductility limit, 1.5. The substructure of an isolated bridge is designed to stay essentially
 elastic: the AASHTO Guide Specifications for Seismic Isolation Design (2010/2014) design it with
 a response modification factor R = 1.5 and EN 1998-2:2005 (chapter 7, isolated bridges) with a
@@ -101,6 +110,11 @@ DUCTILITY_LIMIT = 1.5
 DRIFT_LIMIT = 0.01
 DUCTILITY_KEY, DRIFT_KEY = "pier_ductility", "residual_drift_ratio"  # the measures' entries [-]
 
+COMBINED_ENV_V1 = "fpb_env/FPBBridgeCombined-v1"
+#: the near-field pulse task's splits: trained on records without a velocity pulse, tested on those with one
+PULSE_TRAIN_SETS = ("synthetic-train", "farfield", "nearfield_no_pulse")
+PULSE_TEST_SETS = ("nearfield_pulse",)
+
 #: the record sets of the splits (loaded by ``agents.headroom.records``): 8 synthetic
 #: Clough-Penzien motions (seeds 1000-1007), the FEMA P695 far-field set and its validation
 #: part, the paper's three records and the FEMA P695 near-field set
@@ -145,7 +159,7 @@ class Task:
     score : callable
         ``score(row, ref) -> float``: the per-record criterion [-] of the raw criteria ``row``
         (as the batched measures) against the record's references (``isolated``, ``hinged``).
-    channel : {"device", "friction"}
+    channel : {"device", "friction", "both"}
         The action channel the task's controllers drive.
     train, validation, test : tuple of str
         The record sets of each split (:data:`TRAIN_SETS` ...).
@@ -179,6 +193,9 @@ TASKS: dict[str, Task] = {
                     criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + max(mu - 1, 0)/(mu_lim - 1) "
                               f"+ theta_r/theta_r,lim) / 3, mu_lim = {DUCTILITY_LIMIT}, "
                               f"theta_r,lim = {DRIFT_LIMIT:.0%}", bridge=YIELD_BRIDGE),
+    COMBINED_ENV_V1: Task(COMBINED_ENV_V1, "device and bearing friction, near-field pulses", record_score, "both",
+                          train=PULSE_TRAIN_SETS, test=PULSE_TEST_SETS,
+                          criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged) / 3 on near-field pulses"),
 }  # fmt: skip
 
 
