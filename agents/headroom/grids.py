@@ -18,10 +18,11 @@ Causal (:func:`causal`), small grids on purpose (the cost limit: a task's table 
 
 Both channels (``control="both"``, :class:`~agents.headroom.laws.PairLaw`): passive, the
 product of the device levels 0, 0.06, 0.1, 0.12, 0.16, 0.3 and the friction levels 0, 0.1, 0.3,
-0.5, 0.8, 1 (36 pairs); causal, every pair of five device laws (the constants 0.1 and 0.16, two
-intensity ratchets, a release after the strong shaking) and five friction laws (the constants
-0.5 and 0.8, two deck-velocity feedbacks, hold-then-release): 25 pairs (four of them two
-constants).
+0.5, 0.8, 1 (36 pairs); causal, every pair of five device laws (the constants 0.1 and 0.12, two
+intensity ratchets, a release after the strong shaking) and six friction laws (the constants 0
+and 0.1, around the best passive pairs; two deck-velocity feedbacks; a ratchet on the peak deck
+displacement and a hold-then-release, both released after the shaking): 30 pairs (four of them
+two constants).
 
 Per task (:data:`TASK_PASSIVE`, :data:`TASK_CAUSAL`, added to the channel's grids by
 :func:`passive` and :func:`causal`):
@@ -154,15 +155,17 @@ def _causal(channel: str) -> list[Candidate]:
             Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 0.5, "exponent": 1.0, "x_ref": 0.5}),
         ]  # fmt: skip
     if channel == "both":
-        dev = [Candidate(ConstantLevel, {"level": 0.1}), Candidate(ConstantLevel, {"level": 0.16}),
+        dev = [Candidate(ConstantLevel, {"level": 0.1}), Candidate(ConstantLevel, {"level": 0.12}),
                Candidate(IntensityRatchet, {"level_ref": 0.1, "exponent": 0.5, "pga_ref": 0.3}),
                Candidate(IntensityRatchet, {"level_ref": 0.12, "exponent": 0.25, "pga_ref": 0.6}),
                Candidate(DeviceLaw, {"signal": "ground_acc_peak", "level_ref": 0.12, "exponent": 0.0,
                                      "release": 0.05, "quiet": 3.0})]
-        fric = [Candidate(ConstantFriction, {"level": 0.5}), Candidate(ConstantFriction, {"level": 0.8}),
-                Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0, "exponent": 0.5, "x_ref": 0.5}),
+        fric = [Candidate(ConstantFriction, {"level": 0.0}), Candidate(ConstantFriction, {"level": 0.1}),
+                Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 0.3, "exponent": 1.0, "x_ref": 0.5}),
                 Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0, "exponent": 1.0, "x_ref": 0.25}),
-                Candidate(FrictionLaw, {"signal": "ground_acc_peak", "level_ref": 0.6, "exponent": 0.0,
+                Candidate(FrictionLaw, {"signal": "deck_disp_peak", "level_ref": 0.3, "exponent": 1.0,
+                                        "x_ref": 0.1, "release": 0.0, "quiet": 3.0}),
+                Candidate(FrictionLaw, {"signal": "ground_acc_peak", "level_ref": 0.3, "exponent": 0.0,
                                         "release": 0.0, "quiet": 2.0})]
         return [_pair(d, f) for d in dev for f in fric]
     raise ValueError(f"channel must be 'device', 'friction' or 'both', got {channel!r}")
