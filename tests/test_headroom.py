@@ -119,9 +119,10 @@ def test_cli_prints_the_table_and_writes_json(monkeypatch, tmp_path, capsys):
 
     recs = synthetic_records(4, 4.0)
     monkeypatch.setattr(cli, "load_split", lambda sets: recs[:2] if "farfield" in sets else recs[2:])
-    monkeypatch.setattr(cli, "PASSIVE", {"friction": [Candidate(ConstantFriction, {"level": lv}) for lv in (0.2, 0.8)]})
-    monkeypatch.setattr(cli, "causal", lambda ch: [Candidate(FrictionLaw, {"signal": "deck_vel", "level_ref": 1.0,
-                                                                           "exponent": 1.0, "x_ref": 0.5})])
+    monkeypatch.setattr(cli, "passive", lambda ch, task_id=None: [Candidate(ConstantFriction, {"level": lv})
+                                                                   for lv in (0.2, 0.8)])
+    monkeypatch.setattr(cli, "causal", lambda ch, task_id=None: [Candidate(FrictionLaw, {
+        "signal": "deck_vel", "level_ref": 1.0, "exponent": 1.0, "x_ref": 0.5})])
     monkeypatch.setattr(cli, "ORACLE_EXTRA", {"friction": []})
     out = tmp_path / "h.json"
     argv = ["--headroom", "--task", RECENTRE_ENV, "--out", str(out), "--cache", str(tmp_path / "c"),

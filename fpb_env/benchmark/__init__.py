@@ -20,7 +20,9 @@ fixed records, batched or one episode at a time.
   (:mod:`~fpb_env.benchmark.single`).
 * :data:`TASKS` -- the control suite's tasks: an env id, its criterion and its record split
   (:mod:`~fpb_env.benchmark.tasks`; the re-centring task :data:`RECENTRE_ENV` adds the residual
-  bearing displacement over :data:`RESIDUAL_LIMIT` to the criterion).
+  bearing displacement over :data:`RESIDUAL_LIMIT` to the criterion; the yielding-pier task
+  :data:`YIELD_ENV` the piers' ductility demand over :data:`DUCTILITY_LIMIT` and residual drift
+  over :data:`DRIFT_LIMIT`).
 * Controllers the library itself needs: the :class:`Controller` base class
   (:mod:`~fpb_env.benchmark.controller`), the passive :class:`ConstantLevel` and
   :class:`ConstantFriction` and the conventional bridge (:mod:`~fpb_env.benchmark.passive`),
@@ -61,7 +63,8 @@ _WHERE = {
                      "hinged", "isolated"), "passive"),
     **dict.fromkeys(("RLPolicy", "load_policy"), "policy"),
     **dict.fromkeys(("NumpyPolicy", "numpy_policy"), "fast_policy"),
-    **dict.fromkeys(("RECENTRE_ENV", "RESIDUAL_LIMIT", "TASKS", "Task", "recentre_score", "task"), "tasks"),
+    **dict.fromkeys(("DRIFT_LIMIT", "DUCTILITY_LIMIT", "RECENTRE_ENV", "RESIDUAL_LIMIT", "TASKS", "Task", "YIELD_ENV",
+                     "recentre_score", "task", "yield_score"), "tasks"),
 }  # fmt: skip
 
 __all__ = sorted(_WHERE)
