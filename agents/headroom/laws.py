@@ -5,8 +5,8 @@ One law, :class:`StructuredLaw` (:class:`DeviceLaw` drives the abutment device,
 :class:`FrictionLaw` the bearing friction), vectorised over the rows as the classical laws of
 :mod:`agents.semi_active`:
 
-    s = min(level_ref (x / x_ref)^exponent, level_max)        while shaking
-    s = release                                               once the shaking is over
+    s = clip(level_ref (x / x_ref)^exponent, level_min, level_max)   while shaking
+    s = release                                                    once the shaking is over
 
 with ``x`` one of :data:`SIGNALS`:
 
@@ -14,9 +14,14 @@ with ``x`` one of :data:`SIGNALS`:
   ``|ag|`` [g], :class:`agents.adaptive.IntensityRatchet`'s), ``pier_shear_peak`` (the observed
   running peak pier shear / (0.1 W_ref) [-]), ``deck_disp_peak`` (observed running peak deck
   displacement [m]), ``arias`` (the running integral of ag^2 dt [m^2/s^3], the Arias intensity
-  without its pi / 2g);
+  without its pi / 2g), ``pier_ductility_peak`` (the observed running peak displacement
+  ductility of the yielding piers [-], the ``peak_pier_ductility`` entry of a bridge with pier
+  hinges);
 * the state (state-feedback levels) -- ``deck_disp`` (the deck-end displacement ``|u|`` [m]) and
   ``deck_vel`` (the deck-end velocity ``|v|`` [m/s]) now.
+
+:class:`PairLaw` runs a device law and a friction law together on an env with both channels
+(``control="both"``).
 
 ``exponent = 0`` is the constant ``level_ref``. The shaking is over when ``|ag|`` has stayed
 below ``quiet_frac`` times its running peak for ``quiet`` seconds (it restarts if strong shaking
@@ -39,9 +44,11 @@ from fpb_env.units import STANDARD_GRAVITY
 
 from ..base import Controller
 
-SIGNALS = ("ground_acc_peak", "pier_shear_peak", "deck_disp_peak", "arias", "deck_disp", "deck_vel")
+SIGNALS = ("ground_acc_peak", "pier_shear_peak", "deck_disp_peak", "arias", "deck_disp", "deck_vel",
+           "pier_ductility_peak")
 _ENTRY = {"ground_acc_peak": "ground_acc", "pier_shear_peak": "peak_pier_shear", "deck_disp_peak": "peak_deck_disp",
-          "arias": "ground_acc", "deck_disp": "deck_disp", "deck_vel": "deck_vel"}  # fmt: skip
+          "arias": "ground_acc", "deck_disp": "deck_disp", "deck_vel": "deck_vel",
+          "pier_ductility_peak": "peak_pier_ductility"}  # fmt: skip
 
 
 class StructuredLaw(Controller):
@@ -61,6 +68,8 @@ class StructuredLaw(Controller):
         Reference value of the signal (its units), > 0.
     level_max : float
         Highest level while shaking [-], in [0, 1].
+    level_min : float
+        Lowest level while shaking [-], in [0, level_max] (a floor under the ratchet).
     release : float or None
         Level [-] once the shaking is over; None: never released.
     quiet : float
@@ -76,7 +85,7 @@ class StructuredLaw(Controller):
     def __init__(self, env: Any = None, signal: str = "ground_acc_peak", level_ref: float = 0.1,
                  exponent: float = 0.0, x_ref: float = 0.3, level_max: float = 1.0,
                  release: float | None = None, quiet: float = 3.0, quiet_frac: float = 0.1,
-                 control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
+                 control_dt: float | None = None, level_min: float = 0.0, **layout: Any) -> None:  # fmt: skip
         if signal not in SIGNALS:
             raise ValueError(f"signal must be one of {SIGNALS}, got {signal!r}")
         self.params = {"signal": signal, "level_ref": check.number("level_ref", level_ref, low=0.0, high=1.0),
@@ -86,6 +95,8 @@ class StructuredLaw(Controller):
                        "release": None if release is None else check.number("release", release, low=0.0, high=1.0),
                        "quiet": check.positive("quiet", quiet),
                        "quiet_frac": check.number("quiet_frac", quiet_frac, low=0.0, high=1.0, low_open=True)}
+        if level_min:  # only a set floor is a parameter (the existing laws' params stay as they were)
+            self.params["level_min"] = check.number("level_min", level_min, low=0.0, high=self.params["level_max"])
         self.requires = tuple(dict.fromkeys(("ground_acc", _ENTRY[signal])))
         super().__init__(env, **layout)
         if control_dt is None:
@@ -101,6 +112,8 @@ class StructuredLaw(Controller):
             np.maximum(x, np.abs(ag) / STANDARD_GRAVITY, out=x)
         elif sig == "arias":
             x += ag * ag * self.control_dt
+        elif sig == "pier_ductility_peak":  # the entry's own value: the ductility [-], not metres
+            x[:] = obs[:, self._col["peak_pier_ductility"]]
         elif sig == "pier_shear_peak":
             x[:] = self.value(obs, "peak_pier_shear") / (0.1 * W_REFERENCE)
         else:  # the observed running peak, or the state now
@@ -115,7 +128,7 @@ class StructuredLaw(Controller):
             s = np.full(x.shape, p["level_ref"])
         else:
             s = p["level_ref"] * (x / p["x_ref"]) ** p["exponent"]
-        s = np.minimum(s, p["level_max"])
+        s = np.minimum(np.maximum(s, p.get("level_min", 0.0)), p["level_max"])
         if p["release"] is not None:
             st = self._state
             np.maximum(st["a_max"], np.abs(ag), out=st["a_max"])
@@ -135,3 +148,46 @@ class FrictionLaw(StructuredLaw):
     """:class:`StructuredLaw` on the bearing friction (one level for every bearing)."""
 
     drives = ("friction",)
+
+
+class PairLaw(Controller):
+    """A device law and a friction law together, on an env with ``control="both"``.
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The env (both channels).
+    device, friction : Candidate
+        The two laws (``agents.headroom.grids.Candidate``: ``factory(env, **params)``), each
+        driving its own channel only (e.g. ``ConstantLevel`` and ``FrictionLaw``).
+
+    Each law keeps its own per-row state; the action is the device law's, with the friction
+    entries taken from the friction law's.
+    """
+
+    drives = ("device", "friction")
+
+    def __init__(self, env: Any = None, device: Any = None, friction: Any = None, **layout: Any) -> None:
+        if device is None or friction is None:
+            raise TypeError(f"PairLaw needs a device and a friction law, got device={device!r}, friction={friction!r}")
+        super().__init__(env, **layout)
+        self.laws = (device.factory(env, **device.params), friction.factory(env, **friction.params))
+        for law, ch in zip(self.laws, ("device", "friction"), strict=True):
+            if tuple(law.drives) != (ch,):
+                raise ValueError(f"PairLaw's {ch} law must drive the {ch!r} channel only, got {law!r}")
+        self.params = {"device": device.label, "friction": friction.label}
+
+    def predict(self, observation: np.ndarray, state: Any = None, episode_start: np.ndarray | None = None,
+                deterministic: bool = True) -> tuple[np.ndarray, None]:  # fmt: skip
+        """The device law's action with the friction law's friction entries (SB3 ``predict``)."""
+        a, _ = self.laws[0].predict(observation, state, episode_start, deterministic)
+        b, _ = self.laws[1].predict(observation, state, episode_start, deterministic)
+        s = self._slices["friction"]
+        a = a.copy()
+        a[..., s] = b[..., s]
+        return a, None
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Reset both laws' state (all rows, or those where ``mask`` is True)."""
+        for law in self.laws:
+            law.reset(mask)
