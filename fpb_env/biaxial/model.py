@@ -10,6 +10,9 @@ device of its own.
 
 Friction ordering of the 2-D stepper: the x elements first, then the y elements (column
 ``x.n_friction + iy`` for y element ``iy``); :attr:`BiaxialModel.labels` names them in that order.
+Pier hinges (:mod:`fpb_env.biaxial.spec`) are sliders of kind ``"hinge"`` in each direction's
+model; with the circular interaction each slider pair is one 2-D element (:attr:`BiaxialModel.
+hinge_pairs`), as a bearing is.
 Units: SI, as the 1-D model.
 """
 
@@ -39,6 +42,10 @@ class BiaxialModel:
         :attr:`coupled_pairs` is what the circle couples.
     coupling : {"circular", "uncoupled"}
         The spec's coupling.
+    hinge_pairs : tuple of (int, int)
+        ``(ix, iy)`` per pier-hinge slider pair whose moment vector is bounded by one circle (the
+        spec's ``hinge_interaction="circular"``): slider j of pier i in ``x.friction`` and in
+        ``y.friction``; ``()`` for independent axes (each slider its own 1-D element) or no hinges.
     """
 
     spec: BiaxialBridgeSpec
@@ -46,6 +53,7 @@ class BiaxialModel:
     y: StructuralModel
     pairs: tuple[tuple[int, int], ...]
     coupling: str
+    hinge_pairs: tuple[tuple[int, int], ...] = ()
 
     @property
     def coupled_pairs(self) -> tuple[tuple[int, int], ...]:
@@ -105,4 +113,8 @@ def assemble_biaxial(spec: BiaxialBridgeSpec) -> BiaxialModel:
     pairs = tuple((ix, iy) for ix, iy in zip(x.bearing_of_pier, y.bearing_of_pier, strict=True) if ix is not None)
     # the same bearings in the same order: each pair is one bearing seen from both directions
     assert all(iy is not None for ix, iy in zip(x.bearing_of_pier, y.bearing_of_pier, strict=True) if ix is not None)
-    return BiaxialModel(spec, x, y, pairs, spec.coupling)
+    hinge_pairs = ()
+    if spec.hinge_interaction == "circular":  # slider j of both planes (the spec checked count and capacities)
+        hinge_pairs = tuple(p for sx, sy in zip(x.hinge_sliders, y.hinge_sliders, strict=True)
+                            for p in zip(sx, sy, strict=True))  # fmt: skip
+    return BiaxialModel(spec, x, y, pairs, spec.coupling, hinge_pairs)

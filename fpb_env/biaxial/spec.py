@@ -19,16 +19,38 @@ transverse second moments are engineering choices, named here:
 - :data:`PIER_INERTIA_TRANSVERSE` = A^4 / (144 I) = 3.04 m^4: the rectangle that has the
   paper's A = 4.09 m^2 and I = 0.64 m^4 (1.37 m along the deck, 2.98 m across it), bent about
   its other axis.
+
+Pier hinges in 2-D (issue 21): a hinged pier has a hinge at its base in **both** planes, each the
+1-D :class:`~fpb_env.model.hinge.PierHinge` law (sliders on the base rotation of that plane, the
+elastic pier above as the spring in series). The longitudinal hinges are ``longitudinal.
+pier_hinges`` (so ``.x`` is the 1-D hinged model bit for bit); the transverse ones are
+``pier_hinges_transverse``, by default the same ``PierHinge`` objects (a choice: the section's
+transverse capacity is not in the paper; a hinge given by ``yield_drift`` then yields at the same
+drift ratio in both planes, so at ``M_y = 3 E I_t (Delta_y / h) / h`` with the transverse inertia).
+Their interaction (:data:`HINGE_INTERACTIONS`):
+
+- ``"independent"``: each plane's hinge yields on its own moment, ``|M_x| <= M_y,x`` and
+  ``|M_y| <= M_y,y`` (a square yield surface): the uncoupled-springs practice of frame programs
+  whose hinges are one uniaxial law per bending axis (e.g. a ``zeroLength`` element with one
+  uniaxial material per direction in OpenSees; stated from practice, not a single source);
+- ``"circular"``: the moment vector is bounded by a circle, ``sqrt(M_x^2 + M_y^2) <= M_y``, the
+  yield surface of a circular column, whose section has the same capacity in every direction
+  (Priestley, Seible & Calvi 1996, *Seismic Design and Retrofit of Bridges*, on circular columns
+  under biaxial bending; cited from memory). Each slider pair (slider j of both planes) is then one
+  2-D friction element, exactly as a bearing's friction (``cone_balance.solve_cone``); the two
+  planes' slider capacities must be equal (refused by name otherwise).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from ..model import _validate as check
 from ..model._validate import show as _show
 from ..model.bridge import Abutment, Bearing, BridgeSpec, MemberSection
+from ..model.hinge import PierHinge
 from ..model.loads import bearing_loads
 from ..model.presets import DECK, PIER, paper_bridge
 
@@ -36,6 +58,7 @@ DECK_WIDTH = 10.0  # [m] assumed (the paper gives none): a two-lane deck
 DECK_PLAN_INERTIA = DECK.area * DECK_WIDTH**2 / 12.0  # [m^4] 29.75, A b^2 / 12
 PIER_INERTIA_TRANSVERSE = PIER.area**4 / (144.0 * PIER.inertia)  # [m^4] 3.04, the rectangle with A and I
 COUPLINGS = ("circular", "uncoupled")
+HINGE_INTERACTIONS = ("independent", "circular")
 
 
 @dataclass(frozen=True)
@@ -61,13 +84,21 @@ class BiaxialBridgeSpec:
     coupling : {"circular", "uncoupled"}
         ``"circular"``: each FPB's friction is a vector with |F| <= mu N (the real bearing);
         ``"uncoupled"``: the bearing as two independent 1-D friction elements (for comparison).
+    pier_hinges_transverse : tuple of (PierHinge or None), optional
+        The hinge at each pier base in the transverse plane (moments about the longitudinal
+        axis); None (default) takes ``longitudinal.pier_hinges`` (a choice, see the module). A
+        pier hinged in one plane only is allowed with ``"independent"``.
+    hinge_interaction : {"independent", "circular"}
+        How a pier's two hinges interact (see the module): independent axes (default) or the
+        circular yield surface of a round column. Irrelevant without hinges.
 
     Raises
     ------
     ValueError
-        For pier hinges (``pier_hinges``: not supported in 2-D in this version), a non-positive
-        or non-finite inertia, an unknown coupling, or a deck with fewer than two transverse
-        supports (it would turn freely in plan).
+        A non-positive or non-finite inertia, an unknown coupling or hinge interaction, a
+        ``"circular"`` interaction whose two planes' hinges differ in capacity or slider count
+        (or a pier hinged in one plane only), or a deck with fewer than two transverse supports
+        (it would turn freely in plan).
     TypeError
         If ``longitudinal`` is not a BridgeSpec or an abutment not an Abutment.
     """
@@ -78,14 +109,17 @@ class BiaxialBridgeSpec:
     left_abutment_transverse: Abutment = field(default_factory=Abutment)
     right_abutment_transverse: Abutment = field(default_factory=Abutment)
     coupling: str = "circular"
+    pier_hinges_transverse: tuple[PierHinge | None, ...] | None = None
+    hinge_interaction: str = "independent"
 
     def __post_init__(self) -> None:
         spec = self.longitudinal
         if not isinstance(spec, BridgeSpec):
             raise TypeError(f"longitudinal must be a BridgeSpec, got {_show(spec)}")
-        if spec.pier_hinges is not None and any(h is not None for h in spec.pier_hinges):
-            raise ValueError("pier_hinges are not supported in 2-D in this version (BiaxialBridgeSpec): "
-                             f"got {_show(spec.pier_hinges)}")  # fmt: skip
+        check.choice("hinge_interaction", self.hinge_interaction, HINGE_INTERACTIONS)
+        if self.pier_hinges_transverse is not None:  # validated as a BridgeSpec's pier_hinges
+            hinges = spec.with_(pier_hinges=self.pier_hinges_transverse).pier_hinges
+            object.__setattr__(self, "pier_hinges_transverse", hinges)
         object.__setattr__(self, "deck_plan_inertia", check.positive("deck_plan_inertia", self.deck_plan_inertia))
         if self.pier_inertia_transverse is not None:
             object.__setattr__(self, "pier_inertia_transverse",
@@ -103,6 +137,35 @@ class BiaxialBridgeSpec:
                 f"{self.left_abutment_transverse.kind!r}, right_abutment_transverse = "
                 f"{self.right_abutment_transverse.kind!r}"
             )
+        if self.hinge_interaction == "circular":
+            self._check_circular()
+
+    @property
+    def hinges_transverse(self) -> tuple[PierHinge | None, ...]:
+        """The transverse hinge of each pier (None: an elastic fixed base): ``pier_hinges_transverse``,
+        or the longitudinal ``pier_hinges`` by default."""
+        spec = self.longitudinal
+        hinges = spec.pier_hinges if self.pier_hinges_transverse is None else self.pier_hinges_transverse
+        return tuple(hinges or (None,) * spec.n_piers)
+
+    def _check_circular(self) -> None:
+        """A circular interaction pairs slider j of both planes: the same count and capacities."""
+        spec = self.longitudinal
+        E = spec.pier.elastic_modulus
+        It = spec.pier.inertia if self.pier_inertia_transverse is None else self.pier_inertia_transverse
+        for i, (h, hx, hy) in enumerate(zip(spec.pier_heights, spec.pier_hinges or (None,) * spec.n_piers,
+                                            self.hinges_transverse, strict=True)):  # fmt: skip
+            if hx is None and hy is None:
+                continue
+            if hx is None or hy is None or hx.n_sliders != hy.n_sliders:
+                raise ValueError(f"hinge_interaction='circular' needs pier {i + 1} hinged in both planes with the "
+                                 f"same n_sliders, got longitudinal {_show(hx)} and transverse {_show(hy)}")
+            mx, my = hx.moment(h, E * spec.pier.inertia), hy.moment(h, E * It)
+            if not math.isclose(mx, my, rel_tol=1e-12):
+                raise ValueError(f"hinge_interaction='circular' needs equal yield moments in both planes (a round "
+                                 f"column): pier {i + 1} has M_y = {mx:.6g} N m longitudinal and {my:.6g} N m "
+                                 "transverse (a yield_drift hinge on unequal inertias differs: give yield_moment, "
+                                 "or use hinge_interaction='independent')")  # fmt: skip
 
     @property
     def n_piers(self) -> int:
@@ -114,7 +177,7 @@ class BiaxialBridgeSpec:
         """The transverse direction as a BridgeSpec.
 
         The longitudinal spec with ``deck.inertia`` the plan inertia, ``pier.inertia`` the
-        transverse one, the transverse abutments and no hinges. The bearings carry the
+        transverse one, the transverse abutments and :attr:`hinges_transverse`. The bearings carry the
         longitudinal spec's normal loads W_i explicitly (``vertical_load = W_i`` and
         ``scale_bearing_loads = False``, so that :func:`~fpb_env.model.loads.bearing_loads` gives
         the same W_i, bit for bit, in both directions: the static deck reactions would otherwise be
@@ -128,7 +191,7 @@ class BiaxialBridgeSpec:
         bearings = tuple(Bearing(b.kind, b.radius, b.friction, float(w)) for b, w in zip(spec.bearings, W, strict=True))
         return spec.with_(deck=deck, pier=pier, bearings=bearings, scale_bearing_loads=False,
                           left_abutment=self.left_abutment_transverse, right_abutment=self.right_abutment_transverse,
-                          pier_hinges=None, name=f"{spec.name}-transverse" if spec.name else "transverse")  # fmt: skip
+                          pier_hinges=self.hinges_transverse if any(self.hinges_transverse) else None, name=f"{spec.name}-transverse" if spec.name else "transverse")  # fmt: skip
 
     def with_(self, **changes: Any) -> BiaxialBridgeSpec:
         """A copy with some fields changed (validated again)."""
@@ -136,7 +199,7 @@ class BiaxialBridgeSpec:
 
 
 _BIAXIAL_OVERRIDES = ("deck_plan_inertia", "pier_inertia_transverse", "coupling", "left_abutment_transverse",
-                      "right_abutment_transverse")  # fmt: skip
+                      "right_abutment_transverse", "pier_hinges_transverse", "hinge_interaction")  # fmt: skip
 
 
 def biaxial_paper_bridge(configuration: str = "isolated", **overrides: Any) -> BiaxialBridgeSpec:

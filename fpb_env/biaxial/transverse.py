@@ -24,10 +24,16 @@ The mesh (the model of the contract, issue 21):
   friction element of capacity ``device_capacity``. The deck's plan rotation is free at the ends
   (a shear key at the centreline holds the translation only).
 
+- the pier hinges (the spec's ``pier_hinges``: :attr:`~fpb_env.biaxial.spec.BiaxialBridgeSpec.
+  hinges_transverse`) exactly as in the 1-D mesh (:func:`fpb_env.model.mesh._hinges`): the base
+  rotation ``"pier{i}[0].rz"`` (here the rotation about the longitudinal axis) freed, a slider of
+  kind ``"hinge"`` on it with the transverse capacity, the bilinear spring and the Iwan DOFs; the
+  sliders come after every other friction element, as in 1-D.
+
 No deck torsion: one bearing per pier under the deck's centreline and the deck's mass taken at
 bearing level, so a horizontal ground motion applies no torque about the deck's axis (an
 engineering simplification: the mass centre above the bearings would add a small roll coupling).
-No pier hinges (refused). Damping: the spec's model on this direction's own M and K.
+Damping: the spec's model on this direction's own M and K.
 
 Output labels are the 1-D ones (``"DP1"``, ``"DB1"``, ``"VP1"``, ``"MP1"``, ``"deck_end_left"``,
 ``"AR_left"``, ...), read in the transverse direction: ``VP1`` is the pier base's transverse shear
@@ -42,7 +48,7 @@ from .._threads import single_blas
 from ..model.assembly import model_from_mesh
 from ..model.bridge import BridgeSpec
 from ..model.elements import frame_mass, frame_stiffness
-from ..model.mesh import Mesh, _abutments, _piers
+from ..model.mesh import Mesh, _abutments, _hinges, _piers
 from ..model.structural import StructuralModel
 
 PLAN = np.pi / 2  # the deck elements' angle in the frame routines: their "ux" is then the bending DOF
@@ -52,14 +58,11 @@ def build_transverse_mesh(spec: BridgeSpec) -> Mesh:
     """The transverse mesh of ``spec`` (a transverse BridgeSpec): deck, piers and bearings, abutments."""
     if not isinstance(spec, BridgeSpec):
         raise TypeError(f"spec must be a BridgeSpec (the transverse direction), got {type(spec).__name__}")
-    if spec.pier_hinges is not None and any(h is not None for h in spec.pier_hinges):
-        raise ValueError("pier_hinges are not supported in the transverse model in this version")
     mesh = Mesh()
     _plan_deck(mesh, spec)
     _piers(mesh, spec)
     _abutments(mesh, spec)
-    mesh.hinge_of_pier = [None] * spec.n_piers
-    mesh.hinge_sliders = [[] for _ in range(spec.n_piers)]
+    _hinges(mesh, spec)
     return mesh
 
 
@@ -100,11 +103,7 @@ def assemble_transverse(spec: BridgeSpec) -> StructuralModel:
     Returns
     -------
     StructuralModel
-        M, C, K, B, E and the output maps of the transverse DOFs, with the 1-D labels.
-
-    Raises
-    ------
-    ValueError
-        If ``spec`` has pier hinges.
+        M, C, K, B, E and the output maps of the transverse DOFs, with the 1-D labels (a hinge's
+        rotation ``TP{i}`` about the longitudinal axis).
     """
     return model_from_mesh(spec, build_transverse_mesh(spec))
