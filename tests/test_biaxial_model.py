@@ -256,12 +256,11 @@ def test_the_1d_simulator_runs_the_transverse_model():
 # --- bad input -----------------------------------------------------------------------------------
 
 
-def test_pier_hinges_are_refused_by_name():
-    with pytest.raises(ValueError, match="pier_hinges"):
-        biaxial_paper_bridge("isolated", pier_hinge="modern")
-    hinged = paper_bridge("isolated", pier_hinge="modern")
-    with pytest.raises(ValueError, match="pier_hinges"):
-        assemble_transverse(hinged)
+def test_pier_hinges_are_taken_in_both_planes():
+    # no longer refused (tests/test_biaxial_hinges.py covers the 2-D hinges)
+    b = biaxial_paper_bridge("isolated", pier_hinge="modern")
+    assert b.transverse.pier_hinges == b.longitudinal.pier_hinges
+    assert assemble_transverse(paper_bridge("isolated", pier_hinge="modern")).has_hinges
     no_hinges = paper_bridge("isolated").with_(pier_hinges=(None, None))
     assert BiaxialBridgeSpec(no_hinges, deck_plan_inertia=1.0).longitudinal.pier_hinges == (None, None)
 

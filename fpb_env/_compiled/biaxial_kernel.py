@@ -303,18 +303,25 @@ def _steps2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  
     return 0.0 if bad == 0.0 else np.nan
 
 
+# A model with pier-hinge holds runs ``biaxial_held``'s loop: each entry point takes the hold flag
+# ``held`` (``layout.hold_flag``) and branches under ``if held is None:``, which numba prunes by the
+# argument's type, as the 1-D entry points do (``kernel`` above ``run_steps``).
 @njit(cache=True, _nrt=False)
-def run_steps_2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  # fmt: skip
-    """Advance one bridge ``w.shape[0]`` steps (see ``_steps2d``); the records as plain tuples.
-    Returns 0.0, or NaN if the state is out of range at the end."""
-    wk = Work2D(*work)
-    wk.cm[0] = -1  # the cache is the model's: a new call may follow another kernel's use of the rows
-    return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist), wk)
+def run_steps_2d(mdl, held, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work):  # fmt: skip
+    """Advance one bridge ``w.shape[0]`` steps (see ``_steps2d``); ``held`` the hold flag; the
+    records as plain tuples. Returns 0.0, or NaN if the state is out of range at the end."""
+    if held is None:  # pruned by the type of held
+        wk = Work2D(*work)
+        wk.cm[0] = -1  # the cache is the model's: a new call may follow another kernel's use of the rows
+        return _steps2d(StepModel2D(*mdl), z, f_prev, w_prev, status, v, lam, w, cap_mult, History2D(*hist), wk)
+    return _held.run_held_2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, work)
 
 
 @njit(cache=True, _nrt=False)
-def _chunk_2d(lo, hi, t, mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, iters, hist,
+def _chunk_2d(lo, hi, t, mdl, held, z, f_prev, w_prev, status, v, lam, w, cap_mult, iters, hist,
               work):  # fmt: skip  # pragma: no cover
+    if held is not None:  # pruned by the type of held
+        return _held.chunk_held_2d(lo, hi, t, mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, iters, hist, work)
     m = StepModel2D(*mdl)
     H = History2D(*hist)
     h = History2D(H.Z[t], H.F[t], H.S[t], H.V[t], H.iters[t])
@@ -340,14 +347,17 @@ CHUNK_STRIDE = 16
 
 
 @njit(cache=True, parallel=True)
-def run_batch_2d(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, iters, n_chunks, hist, work):  # fmt: skip
+def run_batch_2d(mdl, held, z, f_prev, w_prev, status, v, lam, w, cap_mult, iters, n_chunks, hist, work):  # fmt: skip
     """Advance N bridges of one model ``w.shape[1]`` steps each, in parallel over bridges
     (``w`` (N, m, 2), ``cap_mult`` (N, m, q); the per-bridge state arrays (N, ...) updated in
-    place; ``w_prev[b, 0]`` NaN if bridge b's state is out of range). Chunk ``c`` uses row
+    place; ``w_prev[b, 0]`` NaN if bridge b's state is out of range); ``held`` the hold flag. Chunk ``c`` uses row
     ``c * CHUNK_STRIDE`` of ``hist`` and ``work``. Returns the number of bridges out of range."""
     nb = z.shape[0]
     bad = 0
     for c in prange(n_chunks):
-        bad += _chunk_2d(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, z, f_prev, w_prev,
-                         status, v, lam, w, cap_mult, iters, hist, work)  # fmt: skip
+        bad += _chunk_2d(c * nb // n_chunks, (c + 1) * nb // n_chunks, c * CHUNK_STRIDE, mdl, held, z, f_prev,
+                         w_prev, status, v, lam, w, cap_mult, iters, hist, work)  # fmt: skip
     return bad
+
+
+from . import biaxial_held as _held  # noqa: E402  (it imports this module's inlined parts)

@@ -87,6 +87,10 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     check_buffers(n_steps, per_step, dt=dt, duration=T, what="simulate_2d")
     if n_steps < 1:
         raise ValueError(f"dt = {dt:g} s is longer than the duration {T:g} s: no step to take")
+    if av is not None and (model.x.has_hinges or model.y.has_hinges):
+        raise ValueError("pier hinges are not supported on the vertical path of simulate_2d in this version: "
+                         f"{name or 'the record'} has a vertical component; pass vertical=False to run it "
+                         "horizontally")  # fmt: skip
     stepper = Stepper2D(model, dt, max_block=n_steps)
     check_time_step(model.x, dt)
     check_time_step(model.y, dt)
@@ -103,14 +107,19 @@ def simulate_2d(bridge, motion, dt: float = 0.005, *, incidence_deg: float = 0.0
     Zx, Zy = stepper.physical(n_steps)
     qx = model.x.n_friction
     parts = []
-    for d, Zd, cols, s in ((0, Zx, slice(0, qx), stepper.layout.sx), (1, Zy, slice(qx, q), stepper.layout.sy)):
+    lay = stepper.layout
+    hx = lay.sx.holds
+    for d, Zd, cols, s, gcols in ((0, Zx, slice(0, qx), lay.sx, slice(0, hx)),
+                                  (1, Zy, slice(qx, q), lay.sy, slice(hx, lay.holds))):  # fmt: skip
         Z = np.vstack([np.zeros((1, Zd.shape[1])), Zd])
         F = np.vstack([np.zeros((1, cols.stop - cols.start)), stepper.F[:n_steps, cols]])
         S = np.vstack([np.zeros((1, cols.stop - cols.start), dtype=np.int8), stepper.S[:n_steps, cols]])
         V = np.vstack([np.zeros((1, cols.stop - cols.start)), stepper.V[:n_steps, cols]])
         C = np.vstack([cap[:1, cols], cap[:, cols]])
         # the 1-D result's builder reads the model, dt, method, system and solver counts of a stepper
-        view = SimpleNamespace(model=s.model, dt=dt, method="exact", system=s.system, iters=stepper.iters, holds=0)
+        # and the hinge holds' forces (the bubbles within each step) of this direction's sliders
+        view = SimpleNamespace(model=s.model, dt=dt, method="exact", system=s.system, iters=stepper.iters,
+                               holds=s.holds, step_model=s.step_model, G=stepper.G[:n_steps, gcols])  # fmt: skip
         parts.append(SimulationResult.build(view, t, ag[:, d], Z, F, S, V, C, name, vertical=runs[d]))
     iters = np.concatenate([[0], stepper.iters[:n_steps]])
     return BiaxialResult(parts[0], parts[1], model, theta, iters)

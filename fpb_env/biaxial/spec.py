@@ -191,7 +191,8 @@ class BiaxialBridgeSpec:
         bearings = tuple(Bearing(b.kind, b.radius, b.friction, float(w)) for b, w in zip(spec.bearings, W, strict=True))
         return spec.with_(deck=deck, pier=pier, bearings=bearings, scale_bearing_loads=False,
                           left_abutment=self.left_abutment_transverse, right_abutment=self.right_abutment_transverse,
-                          pier_hinges=self.hinges_transverse if any(self.hinges_transverse) else None, name=f"{spec.name}-transverse" if spec.name else "transverse")  # fmt: skip
+                          pier_hinges=self.hinges_transverse if any(self.hinges_transverse) else None,
+                          name=f"{spec.name}-transverse" if spec.name else "transverse")  # fmt: skip
 
     def with_(self, **changes: Any) -> BiaxialBridgeSpec:
         """A copy with some fields changed (validated again)."""

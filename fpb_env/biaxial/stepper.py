@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._compiled.biaxial_held import held_history_2d, held_work_2d
 from .._compiled.biaxial_kernel import (
     CHUNK_STRIDE,
     StepModel2D,
@@ -24,11 +25,12 @@ from .._compiled.biaxial_kernel import (
     run_steps_2d,
     work_2d,
 )
-from .._compiled.layout import FULL, MODAL, STATE_LIMIT, entry_point, plain
+from .._compiled.layout import FULL, MODAL, STATE_LIMIT, entry_point, hold_flag, plain
 from .._threads import single_blas
 from ..model import _validate as check
 from ..model._validate import show as _show
 from ..sim.simulator import Stepper, _stick_gain
+from .holds import held_model_2d
 
 _F8 = np.dtype(np.float64)
 #: BatchStepper2D steps fewer bridges serially (the vector env's PARALLEL_MIN_ENVS, measured in 1-D)
@@ -56,8 +58,6 @@ class _Layout:
         self.dt = check.positive("dt", dt)
         self.sx = sx = Stepper(model.x, self.dt, "exact", linear=linear)
         self.sy = sy = Stepper(model.y, self.dt, "exact", linear=linear)
-        if sx.holds or sy.holds:
-            raise ValueError("pier_hinges: the bidirectional model has no pier hinges in this version")
         mx, my = sx.step_model, sy.step_model
         nx, ny = model.x.n_dof, model.y.n_dof
         qx, qy = model.x.n_friction, model.y.n_friction
@@ -90,6 +90,8 @@ class _Layout:
         if model.coupling == "circular":
             for ix, iy in model.pairs:
                 partner[ix], partner[qx + iy] = qx + iy, ix
+        for ix, iy in getattr(model, "hinge_pairs", ()):  # a circular hinge: one 2-D element per slider pair
+            partner[ix], partner[qx + iy] = qx + iy, ix
         self.partner = partner
         self.record = StepModel2D(
             linear=MODAL if modal else FULL, A=A, a11=diag[0], a12=diag[1], a21=diag[2], a22=diag[3],
@@ -98,6 +100,10 @@ class _Layout:
             mu_min=np.array([e.mu_min for e in fr]), rate=np.array([e.rate for e in fr]), partner=partner,
             lo=np.array([0] * qx + [nx] * qy, dtype=np.int64), nd=np.array([nx] * qx + [ny] * qy, dtype=np.int64), **E,
         )  # fmt: skip
+        self.holds = sx.holds + sy.holds
+        self.held = hold_flag(self.holds)
+        if self.holds:  # the pier hinges' holds (biaxial_held)
+            self.record = held_model_2d(self.record, sx, sy, self.ix, self.iy)
         self.plain = plain(self.record)
 
     def physical(self, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -178,7 +184,7 @@ class Stepper2D:
     def _fast_kernel(self) -> None:
         """``run_steps_2d``'s entry point for this stepper's argument types (``layout.entry_point``)."""
         lay = self.layout
-        self._run = entry_point(run_steps_2d, lay.plain, self._z, self._f, self._w, self._status, self._v,
+        self._run = entry_point(run_steps_2d, lay.plain, lay.held, self._z, self._f, self._w, self._status, self._v,
                                 self._lam, np.zeros((1, 2)), np.ones((1, lay.q)), plain(self._hist),
                                 plain(self._work))  # fmt: skip
 
@@ -193,9 +199,11 @@ class Stepper2D:
 
     def _alloc(self, m: int) -> None:
         lay = self.layout
-        self._hist = history_2d(m, 2 * lay.n, lay.q)
-        self._work = work_2d(lay.q, 2 * lay.n)
-        self.Z, self.F, self.S, self.V, self.iters = self._hist
+        self._hist = _history(lay, m)
+        self._work = _work(lay)
+        self.Z, self.F, self.S, self.V, self.iters = self._hist[:5]
+        #: the hold force g of each held hinge slider per step [N m] (``layout.holds`` columns, x then y)
+        self.G = self._hist.G if lay.holds else np.zeros((m, 0))
 
     def reset(self, ag0=(0.0, 0.0), zx0: np.ndarray | None = None, zy0: np.ndarray | None = None) -> None:
         """Back to t = 0 with ground acceleration ``ag0 = (ag_x, ag_y)``, at rest or in the
@@ -227,7 +235,8 @@ class Stepper2D:
         m = ag.shape[0]
         if m > self.Z.shape[0]:
             self._alloc(m)
-        r = self._run(self.layout.plain, self._z, self._f, self._w, self._status, self._v, self._lam, ag, capacity,
+        lay = self.layout
+        r = self._run(lay.plain, lay.held, self._z, self._f, self._w, self._status, self._v, self._lam, ag, capacity,
                       plain(self._hist), plain(self._work))  # fmt: skip
         if r != 0.0:
             raise ValueError(f"the state is not finite or beyond {STATE_LIMIT:g} after step {self.step_count + m} "
@@ -239,6 +248,20 @@ class Stepper2D:
     def physical(self, m: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``(Zx, Zy)``: physical states of the rows ``[:m]`` of the last ``advance``."""
         return self.layout.physical(self.Z[: self.Z.shape[0] if m is None else m])
+
+
+def _history(lay: _Layout, m: int, rows: int | None = None):
+    """The history rows of the layout's kernel: ``History2D``, or ``HeldHistory2D`` with holds."""
+    if lay.holds:
+        return held_history_2d(m, 2 * lay.n, lay.q, lay.holds, rows)
+    return history_2d(m, 2 * lay.n, lay.q, rows)
+
+
+def _work(lay: _Layout, rows: int | None = None):
+    """The scratch of the layout's kernel: ``Work2D``, or ``HeldWork2D`` (``q + h`` wide) with holds."""
+    if lay.holds:
+        return held_work_2d(lay.q, lay.holds, 2 * lay.n, rows)
+    return work_2d(lay.q, 2 * lay.n, rows)
 
 
 def _state(name: str, value, size: int) -> np.ndarray:
@@ -273,8 +296,8 @@ class BatchStepper2D:
         self._chunks = max(1, min(nb, numba.get_num_threads())) if self.parallel else 1
         rows = (self._chunks - 1) * CHUNK_STRIDE + 1
         self._rows = rows
-        self._work = work_2d(lay.q, 2 * lay.n, rows)
-        self._hist = history_2d(1, 2 * lay.n, lay.q, rows)
+        self._work = _work(lay, rows)
+        self._hist = _history(lay, 1, rows)
         self.z = np.zeros((nb, 2 * lay.n))
         self.f = np.zeros((nb, lay.q))
         self.w_prev = np.zeros((nb, 2))
@@ -302,8 +325,9 @@ class BatchStepper2D:
         a, c = self.layout.checked_input(ag, capacity, (self.n_bridges,))
         m = a.shape[1]
         if self._hist.Z.shape[1] < m:
-            self._hist = history_2d(m, 2 * self.layout.n, self.layout.q, self._rows)
-        args = (self.layout.plain, self.z, self.f, self.w_prev, self.status, self.v, self.lam, a, c, self.iters)
+            self._hist = _history(self.layout, m, self._rows)
+        lay = self.layout
+        args = (lay.plain, lay.held, self.z, self.f, self.w_prev, self.status, self.v, self.lam, a, c, self.iters)
         if self.parallel:
             bad = run_batch_2d(*args, self._chunks, plain(self._hist), plain(self._work))
         else:

@@ -26,6 +26,9 @@ def run_vertical(stepper, av: np.ndarray, ag: np.ndarray, cap: np.ndarray,
     ``pendulum_stiffness``: ``W / R`` per element in the stepper's order, for models without a
     spec (``fpb_env.sim.vertical.pendulum_stiffness_of``)."""
     lay = stepper.layout
+    if lay.holds:  # the vertical step (biaxial_vertical) has no hinge holds
+        raise ValueError("pier hinges are not supported on the 2-D vertical path in this version (run_vertical): "
+                         f"the model has {lay.holds} hinge slider(s); run without the vertical component")  # fmt: skip
     model = stepper.model
     dt = stepper.dt
     qx = model.x.n_friction
