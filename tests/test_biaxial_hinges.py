@@ -185,6 +185,10 @@ def test_bad_hinge_input_is_refused_by_name(kobe):
         biaxial_paper_bridge("isolated", pier_hinges_transverse=(HINGE,))
     with pytest.raises(TypeError, match=r"pier_hinges\[0\]"):
         biaxial_paper_bridge("isolated", pier_hinges_transverse=(2e6, None))
+    from fpb_env.envs._env2d_config import build_model2d
+
+    with pytest.raises(ValueError, match="bridge: the 2-D env has no pier hinges"):
+        build_model2d({"pier_hinge": HINGE})
     shaken = GroundMotion(kobe.acceleration, kobe.dt, "kobe", vertical=0.3 * kobe.acceleration)
     with pytest.raises(ValueError, match="pier hinges are not supported on the vertical path"):
         simulate_2d(biaxial_paper_bridge("isolated", pier_hinge=HINGE), shaken, DT)
@@ -204,3 +208,40 @@ def test_the_hinges_of_both_planes_and_the_default_transverse_hinge():
     ratio = b.pier_inertia_transverse / b.longitudinal.pier.inertia
     assert m.y.friction[hy[0]].normal_load == pytest.approx(ratio * m.x.friction[hx[0]].normal_load, rel=1e-12)
     assert "pier1[0].rz" in m.y.dof_labels and m.y.hinge_of_pier == tuple(hy)
+
+
+def test_the_steppers_pass_their_models_hold_flag():
+    from fpb_env._compiled.layout import HELD
+
+    plain_b = Stepper2D(biaxial_paper_bridge("isolated"), DT).layout
+    hinged = Stepper2D(biaxial_paper_bridge("isolated", pier_hinge=HINGE), DT).layout
+    assert plain_b.held is None and plain_b.holds == 0 and type(plain_b.record).__name__ == "StepModel2D"
+    assert hinged.held is HELD and hinged.holds == 4 and type(hinged.record).__name__ == "HeldModel2D"
+    assert hinged.record.Dx.shape == (hinged.q + 4, hinged.q + 4) and hinged.record.Kx.shape[0] == hinged.q + 4
+
+
+@pytest.mark.expensive
+@pytest.mark.parametrize("hinged", [False, True])
+def test_each_2d_entry_point_keeps_only_its_models_loop(hinged):
+    """numba's untyped passes (inlining, branch pruning) on ``run_steps_2d`` and ``_chunk_2d``:
+    a bridge without hinges reads the plain loop's stick gain ``K`` and none of the holds' fields,
+    a hinged one the reverse (the helper of tests/test_kernel_pruning.py)."""
+    from test_kernel_pruning import attributes_read
+
+    from fpb_env._compiled import biaxial_kernel
+
+    kw = {"pier_hinge": HINGE} if hinged else {}
+    s = Stepper2D(biaxial_paper_bridge("isolated", **kw), DT, max_block=4)
+    lay = s.layout
+    single = (lay.plain, lay.held, s._z, s._f, s._w, s._status, s._v, s._lam, np.zeros((4, 2)), np.ones((4, lay.q)),
+              tuple(s._hist), tuple(s._work))  # fmt: skip
+    b = BatchStepper2D(biaxial_paper_bridge("isolated", **kw), DT, 2)
+    chunk = (0, 2, 0, lay.plain, lay.held, b.z, b.f, b.w_prev, b.status, b.v, b.lam, np.zeros((2, 4, 2)),
+             np.ones((2, 4, lay.q)), b.iters, tuple(b._hist), tuple(b._work))  # fmt: skip
+    held_only, plain_only = {"Kx", "Dx", "Bq"}, {"K"}
+    for dispatcher, args in ((biaxial_kernel.run_steps_2d, single), (biaxial_kernel._chunk_2d, chunk)):
+        read = attributes_read(dispatcher, args)
+        if hinged:
+            assert held_only <= read and not plain_only & read, dispatcher
+        else:
+            assert plain_only <= read and not held_only & read, dispatcher

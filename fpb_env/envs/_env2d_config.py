@@ -135,6 +135,8 @@ def build_model2d(bridge: Any):
                              f"the {d} direction has none (use the 'device' configuration)")  # fmt: skip
     if not model.pairs:
         raise ValueError("bridge: the env needs friction pendulum bearings (the bridge has none)")
+    if any(e.kind == "hinge" for e in model.friction):  # the 2-D env is not checked with hinges
+        raise ValueError("bridge: the 2-D env has no pier hinges in this version (pier_hinges given)")
     return model
 
 
