@@ -216,9 +216,10 @@ def biaxial_paper_bridge(configuration: str = "isolated", **overrides: Any) -> B
         ``deck_plan_inertia`` [m^4] (default :data:`DECK_PLAN_INERTIA`),
         ``pier_inertia_transverse`` [m^4] or None (default :data:`PIER_INERTIA_TRANSVERSE`),
         ``coupling`` ("circular" or "uncoupled"), ``left_abutment_transverse``,
-        ``right_abutment_transverse`` (Abutment objects, replacing the followed ones); every other
-        key goes to :func:`~fpb_env.model.presets.paper_bridge` (a ``pier_hinge`` is refused: no
-        hinges in 2-D in this version).
+        ``right_abutment_transverse`` (Abutment objects, replacing the followed ones),
+        ``pier_hinges_transverse``, ``hinge_interaction``; every other key goes to
+        :func:`~fpb_env.model.presets.paper_bridge` (e.g. ``pier_hinge``: then the hinge of both
+        planes, unless ``pier_hinges_transverse`` says otherwise).
 
     Returns
     -------
