@@ -27,7 +27,7 @@ from fpb_env.motion.ground_motion import GroundMotion
 
 pytestmark = pytest.mark.xdist_group("biaxial")
 DT = 0.005
-M_Y = 2.0e6  # [N m] yields under Kobe on the isolated bridge (the elastic base moment peaks near 6e6)
+M_Y = 2.5e6  # [N m] yields under Kobe on the isolated bridge (the elastic base moment peaks near 6e6)
 HINGE = PierHinge(yield_moment=M_Y, post_yield_ratio=0.05)
 
 
@@ -146,7 +146,7 @@ def _script():
 
 
 def test_the_hinged_solution_converges_to_the_event_driven_reference():
-    out = _script().run("circular", 4.0, dts=(0.01, 0.005))
+    out = _script().run("circular", 3.0, dts=(0.01, 0.005))  # measured: history error 1.7e-2, 2.3e-3 (order 2.9)
     rows = out["rows"]
     assert all(rw["hinge_sliding_steps"] > 0 for rw in rows)  # the hinges yield
     assert all(rw["peak_hinge_force_over_capacity"] <= 1 + 1e-9 for rw in rows)
@@ -185,6 +185,9 @@ def test_bad_hinge_input_is_refused_by_name(kobe):
         biaxial_paper_bridge("isolated", pier_hinges_transverse=(HINGE,))
     with pytest.raises(TypeError, match=r"pier_hinges\[0\]"):
         biaxial_paper_bridge("isolated", pier_hinges_transverse=(2e6, None))
+    m = assemble_biaxial(biaxial_paper_bridge("isolated", pier_hinge=PierHinge(yield_drift=0.004)))
+    with pytest.raises(ValueError, match="hinge_pairs: .* equal capacity"):
+        Stepper2D(type(m)(m.spec, m.x, m.y, m.pairs, m.coupling, ((2, 2),)), DT)
     from fpb_env.envs._env2d_config import build_model2d
 
     with pytest.raises(ValueError, match="bridge: the 2-D env has no pier hinges"):

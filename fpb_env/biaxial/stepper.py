@@ -91,6 +91,11 @@ class _Layout:
             for ix, iy in model.pairs:
                 partner[ix], partner[qx + iy] = qx + iy, ix
         for ix, iy in getattr(model, "hinge_pairs", ()):  # a circular hinge: one 2-D element per slider pair
+            ex, ey = model.x.friction[ix], model.y.friction[iy]
+            if not (ex.kind == ey.kind == "hinge" and ex.normal_load == ey.normal_load):
+                raise ValueError(f"hinge_pairs: ({ix}, {iy}) must pair two hinge sliders of equal capacity (one "
+                                 f"circle), got {ex.label} ({ex.kind}, {ex.normal_load:g}) and {ey.label} "
+                                 f"({ey.kind}, {ey.normal_load:g})")  # fmt: skip
             partner[ix], partner[qx + iy] = qx + iy, ix
         self.partner = partner
         self.record = StepModel2D(
