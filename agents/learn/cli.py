@@ -1,0 +1,177 @@
+"""``python -m agents.learn search|evaluate``: the CMA-ES policy search on a task and its held-out
+evaluation.
+
+``search --task ID --seeds 0 1 2 3 4 --generations G [--folder models]`` tunes the passive
+level on the training records (the friction grid of :mod:`agents.headroom.grids`), then runs
+(or resumes) one search per seed in ``FOLDER/cmaes_<env>_seed<k>/`` (``state.pkl``, the
+checkpoint; ``config.json``, the command, the settings, the selected weights and the learning
+curve). Re-running the same command resumes every seed from its checkpoint; a larger
+``--generations`` goes on from there.
+
+``evaluate --task ID --seeds ... [--folder models] [--out FILE.json]`` scores the selected
+models on the task's test records (:mod:`agents.learn.heldout`).
+
+Records: training = the task's synthetic training motions and the FEMA P695 far-field
+**training** part (``farfield_split()[0]``); validation = ``farfield_split()[1]`` (the task's
+validation set); test = the task's test sets. Unscaled, reset seed 0.
+
+Errors: one ``error: ...`` line on stderr and exit status 2, before any work.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fpb_env.benchmark.tasks import task as get_task
+
+from .law import FEATURES
+
+PREFIX = "cmaes"
+
+
+def _fail(msg: str) -> int:
+    print(f"error: {msg}", file=sys.stderr)
+    return 2
+
+
+def run_dir(folder: str | Path, env_id: str, seed: int) -> Path:
+    """``folder/cmaes_<env name>_seed<k>``."""
+    return Path(folder) / f"{PREFIX}_{env_id.split('/')[-1]}_seed{seed}"
+
+
+def splits(tk) -> tuple[list, list, list]:
+    """(train, validation, test) records of a task (module doc)."""
+    from fpb_env.motion.suites import farfield_split
+
+    from ..headroom.grids import load_set, load_split
+
+    val = load_split(tk.validation)
+    train = [*load_set("synthetic-train"), *farfield_split()[0]] if "farfield" in tk.train else load_split(tk.train)
+    vnames = {g.name for g in val}
+    train = [g for g in train if g.name not in vnames]  # validation never trains
+    return train, val, load_split(tk.test)
+
+
+def tune_passive(tk, train, refs, log=print) -> tuple[float, list]:
+    """The best level of the passive grid on the training records, and the grid's means."""
+    from fpb_env.benchmark.batch import BatchRunner, run_batch
+
+    from ..headroom.grids import PASSIVE
+
+    runner = BatchRunner(tk.env_id, None, len(train), accumulate=False)
+    means = []
+    for c in PASSIVE[tk.channel]:
+        eps = run_batch(c.factory, train, params=c.params, runner=runner)
+        means.append((c.params["level"], float(np.mean([tk.score(e.measures, refs[e.record]) for e in eps]))))
+    best = min(means, key=lambda m: m[1])
+    log("passive grid on training: " + ", ".join(f"{lv:g} {m:.4f}" for lv, m in means) + f"; best {best[0]:g}")
+    return float(best[0]), means
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m agents.learn", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    for name in ("search", "evaluate"):
+        s = sub.add_parser(name)
+        s.add_argument("--task", required=True, help="a task id of fpb_env.benchmark.tasks (a friction task)")
+        s.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+        s.add_argument("--folder", default="models", help="parent of the run folders")
+        s.add_argument("--cache", default="results/cache", help="folder of cached references")
+    s = sub.choices["search"]
+    s.add_argument("--generations", type=int, default=60)
+    s.add_argument("--popsize", type=int, default=10)
+    s.add_argument("--sigma0", type=float, default=0.2)
+    e = sub.choices["evaluate"]
+    e.add_argument("--out", default=None, help="write the result as JSON here")
+    e.add_argument("--bootstrap", type=int, default=2000)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; exit status 0 or 2."""
+    args = _parser().parse_args(argv)
+    try:
+        tk = get_task(args.task)
+    except ValueError as exc:
+        return _fail(str(exc))
+    if tk.channel != "friction":
+        return _fail(f"--task must be a friction task (the residual law drives the bearing friction), got {args.task!r}")
+    if any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
+        return _fail(f"--seeds must be distinct non-negative integers, got {args.seeds}")
+    if args.cmd == "search":
+        if args.generations < 0:
+            return _fail(f"--generations must be >= 0, got {args.generations}")
+        if args.popsize < 2:
+            return _fail(f"--popsize must be >= 2, got {args.popsize}")
+        if not args.sigma0 > 0 or not np.isfinite(args.sigma0):
+            return _fail(f"--sigma0 must be a positive number, got {args.sigma0}")
+    else:
+        if not 1 <= args.bootstrap <= 100_000:
+            return _fail(f"--bootstrap must be in [1, 100000], got {args.bootstrap}")
+        missing = [str(run_dir(args.folder, tk.env_id, s)) for s in args.seeds
+                   if not (run_dir(args.folder, tk.env_id, s) / "config.json").is_file()]  # fmt: skip
+        if missing:
+            return _fail(f"no config.json in {missing}: run search first")
+        if args.out is not None and not args.out.endswith(".json"):
+            return _fail(f"--out is a .json file, got {args.out!r}")
+    return _search(tk, args) if args.cmd == "search" else _evaluate(tk, args)
+
+
+def _refs(tk, records, cache):
+    from fpb_env.benchmark.cache import ResultCache
+    from fpb_env.benchmark.reference_bridges import references
+
+    return references(records, conventional=False, cache=ResultCache(cache))
+
+
+def _search(tk, args) -> int:
+    from fpb_env.benchmark.batch import MAX_ROWS, BatchRunner
+
+    from .search import run_search
+
+    train, val, _ = splits(tk)
+    refs = _refs(tk, [*train, *val], args.cache)
+    passive, grid = tune_passive(tk, train, refs)
+    runner = BatchRunner(tk.env_id, None, min(MAX_ROWS, (args.popsize + 1) * len(train) + len(val)), accumulate=False)
+    command = ["python", "-m", "agents.learn", "search", "--task", tk.env_id, "--seeds", *map(str, args.seeds),
+               "--generations", str(args.generations), "--popsize", str(args.popsize), "--sigma0", str(args.sigma0),
+               "--folder", str(args.folder)]  # fmt: skip
+    for seed in args.seeds:
+        d = run_dir(args.folder, tk.env_id, seed)
+        t0 = time.perf_counter()
+        st = run_search(tk, train, val, refs, passive=passive, seed=seed, generations=args.generations, folder=d,
+                        runner=runner, sigma0=args.sigma0, popsize=args.popsize)
+        cfg = {"command": command, "algo": "cmaes", "task": tk.env_id, "seed": seed, "passive_level": passive,
+               "passive_grid_train": grid, "features": list(FEATURES), "law": "agents.learn.law.ResidualFrictionLaw",
+               "popsize": args.popsize, "sigma0": args.sigma0, "generations": len(st["curve"]) - 1,
+               "n_train": len(train), "n_val": len(val), "selected": st["best"], "curve": st["curve"],
+               "seconds_last_call": time.perf_counter() - t0}  # fmt: skip
+        (d / "config.json").write_text(json.dumps(cfg, indent=1))
+        print(f"seed {seed}: selected generation {st['best']['generation']}, validation {st['best']['val']:.4f} "
+              f"(passive {st['curve'][0]['val_mean']:.4f}); wrote {d / 'config.json'}")
+    return 0
+
+
+def _evaluate(tk, args) -> int:
+    from .heldout import heldout, heldout_text
+
+    cfgs = {f"seed{s}": json.loads((run_dir(args.folder, tk.env_id, s) / "config.json").read_text()) for s in args.seeds}
+    levels = {c["passive_level"] for c in cfgs.values()}
+    if len(levels) != 1:
+        return _fail(f"the seeds' passive levels differ: {sorted(levels)}")
+    _, _, test = splits(tk)
+    refs = _refs(tk, test, args.cache)
+    res = heldout(tk, test, refs, levels.pop(), {k: c["selected"]["theta"] for k, c in cfgs.items()},
+                  n_boot=args.bootstrap)
+    print(heldout_text(res))
+    if args.out is not None:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(res, indent=1, default=float))
+        print(f"wrote {args.out}")
+    return 0
