@@ -101,7 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         return _fail(str(exc))
     if tk.channel != "friction":
-        return _fail(f"--task must be a friction task (the residual law drives the bearing friction), got {args.task!r}")
+        return _fail(f"--task must be a friction task (the residual law drives the bearing friction), "
+                     f"got {args.task!r}")
     if any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _fail(f"--seeds must be distinct non-negative integers, got {args.seeds}")
     if args.cmd == "search":
@@ -161,7 +162,8 @@ def _search(tk, args) -> int:
 def _evaluate(tk, args) -> int:
     from .heldout import heldout, heldout_text
 
-    cfgs = {f"seed{s}": json.loads((run_dir(args.folder, tk.env_id, s) / "config.json").read_text()) for s in args.seeds}
+    cfgs = {f"seed{s}": json.loads((run_dir(args.folder, tk.env_id, s) / "config.json").read_text())
+            for s in args.seeds}
     levels = {c["passive_level"] for c in cfgs.values()}
     if len(levels) != 1:
         return _fail(f"the seeds' passive levels differ: {sorted(levels)}")

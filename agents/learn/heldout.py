@@ -64,7 +64,8 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
         score[lab] = np.array([task.score(e.measures, refs[e.record]) for e in part])
         j1[lab] = np.array([e.measures["J1"] * inverse(refs[e.record]["isolated"]["J1"]) for e in part])
         j4[lab] = np.array([e.measures["J4"] * inverse(refs[e.record]["isolated"]["J4"]) for e in part])
-    log(f"learned and passive on {len(test)} test records: " + ", ".join(f"{k} {v.mean():.4f}" for k, v in score.items()))
+    log(f"learned and passive on {len(test)} test records: "
+        + ", ".join(f"{k} {v.mean():.4f}" for k, v in score.items()))
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)), accumulate=False)
     b_label, b = _best_on(task, test, refs, PASSIVE[task.channel], runner)
     c_label, c = _best_on(task, test, refs, causal(task.channel), runner)
@@ -95,7 +96,8 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
     safety["J4_le_125_passive"] = j4_mean <= 1.25 * safety["passive_mean_J4_iso"]
     sm = row("seed mean")
     return {"task": task.env_id, "n_test": len(test), "recordings": len(set(clusters)), "n_boot": int(n_boot),
-            "passive_level": float(passive), "passive": {"score": cluster_bootstrap(score["passive"], clusters, n_boot)},
+            "passive_level": float(passive),
+            "passive": {"score": cluster_bootstrap(score["passive"], clusters, n_boot)},
             "passive_ceiling": {"setting": b_label, "mean": float(b.mean())},
             "causal_ceiling": {"setting": c_label, "mean": float(c.mean())},
             "per_seed": per_seed, "seed_mean": sm,
@@ -116,7 +118,8 @@ def heldout_text(r: Mapping[str, Any]) -> str:
              "| model | mean score [95 % CI] | paired diff to passive [95 % CI] | fraction (b) -> (c) |",
              "| --- | --- | --- | --- |"]
     p = r["passive"]["score"]
-    lines.append(f"| passive {r['passive_level']} (train-tuned) | {p['mean']:.4f} [{p['lo']:.4f}, {p['hi']:.4f}] | 0 | - |")
+    lines.append(f"| passive {r['passive_level']} (train-tuned) | {p['mean']:.4f} [{p['lo']:.4f}, {p['hi']:.4f}] "
+                 "| 0 | - |")
     for lab, s in [*r["per_seed"].items(), ("seed mean", r["seed_mean"])]:
         sc, d = s["score"], s["diff_passive"]
         lines.append(f"| {lab} | {sc['mean']:.4f} [{sc['lo']:.4f}, {sc['hi']:.4f}] | {d['mean']:+.4f} "
