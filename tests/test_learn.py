@@ -137,3 +137,16 @@ def test_shipped_configs_select_on_validation_only():
         vals = [e["val_mean"] for e in cfg["curve"]]
         assert cfg["selected"]["val"] == min(vals)
         assert cfg["selected"]["generation"] == vals.index(min(vals))
+
+
+def test_load_law_reads_a_run_folder(setup, tmp_path):
+    from agents.learn import load_law
+
+    env = setup[2].env.single_env
+    theta = np.linspace(-0.1, 0.1, len(FEATURES))
+    (tmp_path / "config.json").write_text(json.dumps({"features": list(FEATURES), "passive_level": 0.3,
+                                                      "selected": {"theta": theta.tolist()}}))  # fmt: skip
+    law = load_law(tmp_path, env)
+    assert law.params["passive"] == 0.3 and np.array_equal(law.theta0, theta)
+    with pytest.raises(ValueError, match="no config.json"):
+        load_law(tmp_path / "none", env)

@@ -8,7 +8,7 @@
 * :mod:`~agents.learn.cli` -- ``python -m agents.learn search|evaluate``.
 """
 
-from .law import FEATURES, ResidualFrictionLaw
+from .law import FEATURES, ResidualFrictionLaw, load_law
 from .search import evaluate, load_state, run_search
 
-__all__ = ["FEATURES", "ResidualFrictionLaw", "evaluate", "load_state", "run_search"]
+__all__ = ["FEATURES", "ResidualFrictionLaw", "load_law", "evaluate", "load_state", "run_search"]

@@ -130,3 +130,17 @@ def check_theta(theta: Any) -> np.ndarray:
     if t.shape != (len(FEATURES),) or not np.all(np.isfinite(t)):
         raise ValueError(f"theta must be {len(FEATURES)} finite numbers (weights of {FEATURES}), got {theta!r}")
     return t
+
+
+def load_law(folder: Any, env: Any) -> ResidualFrictionLaw:
+    """The selected law of a run folder (``config.json`` of ``python -m agents.learn search``) on ``env``."""
+    import json
+    from pathlib import Path
+
+    path = Path(folder) / "config.json"
+    if not path.is_file():
+        raise ValueError(f"no config.json in {folder!s}: not a run folder of python -m agents.learn search")
+    cfg = json.loads(path.read_text())
+    if cfg.get("features") != list(FEATURES):
+        raise ValueError(f"{path} has features {cfg.get('features')!r}, this law {list(FEATURES)!r}")
+    return ResidualFrictionLaw(env, passive=cfg["passive_level"], theta=cfg["selected"]["theta"])
