@@ -36,14 +36,16 @@ from ..headroom.grids import PASSIVE, causal
 from .law import ResidualFrictionLaw
 
 
-def _best_on(task: Task, test: Sequence, refs: Mapping, grid, runner: BatchRunner) -> tuple[str, np.ndarray]:
-    """The grid's setting with the lowest mean score on ``test`` and its per-record scores."""
+def _best_on(task: Task, test: Sequence, refs: Mapping, grid, runner: BatchRunner) -> tuple:
+    """The grid's setting with the lowest mean score on ``test``, its per-record scores and its
+    per-record ``J1 / J1_iso``."""
     best = None
     for c in grid:
         eps = run_batch(c.factory, test, params=c.params, runner=runner)
         sc = np.array([task.score(e.measures, refs[e.record]) for e in eps])
         if best is None or sc.mean() < best[1].mean():
-            best = (c.describe(), sc)
+            j1 = np.array([e.measures["J1"] * inverse(refs[e.record]["isolated"]["J1"]) for e in eps])
+            best = (c.describe(), sc, j1)
     return best
 
 
@@ -67,8 +69,8 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
     log(f"learned and passive on {len(test)} test records: "
         + ", ".join(f"{k} {v.mean():.4f}" for k, v in score.items()))
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)), accumulate=False)
-    b_label, b = _best_on(task, test, refs, PASSIVE[task.channel], runner)
-    c_label, c = _best_on(task, test, refs, causal(task.channel), runner)
+    b_label, b, b_j1 = _best_on(task, test, refs, PASSIVE[task.channel], runner)
+    c_label, c, c_j1 = _best_on(task, test, refs, causal(task.channel), runner)
     log(f"passive ceiling {b_label} {b.mean():.4f}; causal ceiling {c_label} {c.mean():.4f}")
     seeds = list(thetas)
     seed_mean = np.mean([score[s] for s in seeds], axis=0)
@@ -91,6 +93,10 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
               "worst_record": names[int(np.argmax(j1_seed_mean))],
               "records_over_1.05": [n for n, v in zip(names, j1_seed_mean, strict=True) if v > 1.05],
               "passive_worst_J1_iso": float(j1["passive"].max()),
+              "passive_records_over_1.05": int(np.sum(j1["passive"] > 1.05)),
+              "causal_ceiling_worst_J1_iso": float(c_j1.max()),
+              "causal_ceiling_records_over_1.05": int(np.sum(c_j1 > 1.05)),
+              "passive_ceiling_records_over_1.05": int(np.sum(b_j1 > 1.05)),
               "mean_J4_iso": j4_mean, "passive_mean_J4_iso": float(j4["passive"].mean())}  # fmt: skip
     safety["J1_le_105_every_record"] = safety["worst_record_seed_mean_J1_iso"] <= 1.05
     safety["J4_le_125_passive"] = j4_mean <= 1.25 * safety["passive_mean_J4_iso"]
@@ -130,7 +136,9 @@ def heldout_text(r: Mapping[str, Any]) -> str:
               f"spread of the seeds' means: min {sp['min']:.4f}, max {sp['max']:.4f}, std {sp['std']:.4f}",
               f"safety: worst record's seed-mean J1/J1_iso {sf['worst_record_seed_mean_J1_iso']:.4f} "
               f"({sf['worst_record']}; the passive's worst {sf['passive_worst_J1_iso']:.4f}), "
-              f"records over 1.05: {len(sf['records_over_1.05'])}; mean J4/J4_iso {sf['mean_J4_iso']:.4f} "
+              f"records over 1.05: {len(sf['records_over_1.05'])} (the passive {sf['passive_records_over_1.05']}, "
+              f"(b) {sf['passive_ceiling_records_over_1.05']}, (c) {sf['causal_ceiling_records_over_1.05']}, "
+              f"its worst {sf['causal_ceiling_worst_J1_iso']:.4f}); mean J4/J4_iso {sf['mean_J4_iso']:.4f} "
               f"(passive {sf['passive_mean_J4_iso']:.4f}, limit x 1.25)",
               "goals: " + ", ".join(f"{k} {v}" for k, v in r["goals"].items())]
     return "\n".join(lines)
