@@ -150,3 +150,14 @@ def test_load_law_reads_a_run_folder(setup, tmp_path):
     assert law.params["passive"] == 0.3 and np.array_equal(law.theta0, theta)
     with pytest.raises(ValueError, match="no config.json"):
         load_law(tmp_path / "none", env)
+
+
+def test_cli_evaluate_refuses_an_existing_out(tmp_path, capsys):
+    d = tmp_path / f"cmaes_{RECENTRE_ENV.split('/')[-1]}_seed0"
+    d.mkdir()
+    (d / "config.json").write_text("{}")
+    out = tmp_path / "r.json"
+    out.write_text("{}")
+    argv = ["evaluate", "--task", RECENTRE_ENV, "--seeds", "0", "--folder", str(tmp_path), "--out", str(out)]
+    assert learn_main(argv) == 2
+    assert "use --overwrite" in capsys.readouterr().err

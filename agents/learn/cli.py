@@ -8,7 +8,7 @@ checkpoint; ``config.json``, the command, the settings, the selected weights and
 curve). Re-running the same command resumes every seed from its checkpoint; a larger
 ``--generations`` goes on from there.
 
-``evaluate --task ID --seeds ... [--folder models] [--out FILE.json]`` scores the selected
+``evaluate --task ID --seeds ... [--folder models] [--out FILE.json [--overwrite]]`` scores the selected
 models on the task's test records (:mod:`agents.learn.heldout`).
 
 Records: training = the task's synthetic training motions and the FEMA P695 far-field
@@ -89,6 +89,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--sigma0", type=float, default=0.2)
     e = sub.choices["evaluate"]
     e.add_argument("--out", default=None, help="write the result as JSON here")
+    e.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     e.add_argument("--bootstrap", type=int, default=2000)
     return p
 
@@ -121,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             return _fail(f"no config.json in {missing}: run search first")
         if args.out is not None and not args.out.endswith(".json"):
             return _fail(f"--out is a .json file, got {args.out!r}")
+        if args.out is not None and Path(args.out).exists() and not args.overwrite:
+            return _fail(f"{args.out} exists; use --overwrite")
     return _search(tk, args) if args.cmd == "search" else _evaluate(tk, args)
 
 
