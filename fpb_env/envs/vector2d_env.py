@@ -197,7 +197,8 @@ class FPBBridge2DVectorEnv(VectorEnv):
         """The end-of-episode info of sub-env ``i`` (its peaks)."""
         return {"peaks": self.core.peaks(self._pk[i])}
 
-    def _check_actions(self, actions: Any) -> np.ndarray:
+    def check_actions(self, actions: Any) -> np.ndarray:
+        """``actions`` as the ``(num_envs, n_act)`` array the rows step, refused by name otherwise."""
         return self.core.checked_actions(actions, (self.num_envs, self.core.n_act))
 
     def _step_infos(self, rows: np.ndarray) -> dict[str, Any]:
@@ -236,7 +237,7 @@ class FPBBridge2DVectorEnv(VectorEnv):
 
     def step(self, actions: Any):
         """Step every sub-env: (obs, rewards, terminations, truncations, infos)."""
-        a = self._check_actions(actions)
+        a = self.check_actions(actions)
         resetting = self._autoreset.copy()
         if (self._done & ~resetting).any():
             raise RuntimeError("call reset() before step()")
