@@ -30,9 +30,55 @@ from ..model import _validate as check
 from ..model._validate import show as _show
 from ..units import STANDARD_GRAVITY
 
+VERTICAL_PGA_WARN_G = 3.0  # [g]: above it a vertical component is likely in the wrong unit
+
+
+class SampledRecord:
+    """What a :class:`GroundMotion` and a :class:`~fpb_env.motion.pairs.GroundMotionPair` share:
+    ``n_samples`` samples at the interval ``dt`` [s] from t = 0, and an optional vertical
+    component ``vertical`` [m/s^2, positive up] of the same length."""
+
+    n_samples: int
+    dt: float
+    vertical: np.ndarray | None
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return np.arange(self.n_samples) * self.dt
+
+    @property
+    def duration(self) -> float:
+        """Time of the last sample [s]."""
+        return (self.n_samples - 1) * self.dt
+
+    @property
+    def has_vertical(self) -> bool:
+        """Whether the record carries a vertical component."""
+        return self.vertical is not None
+
+    @property
+    def pga_v(self) -> float:
+        """Peak vertical ground acceleration [m/s^2] (0 without a vertical component)."""
+        return 0.0 if self.vertical is None else float(np.max(np.abs(self.vertical)))
+
+    def sample_vertical(self, t: np.ndarray) -> np.ndarray:
+        """Vertical acceleration at times ``t`` [s] [m/s^2] (zeros without a vertical component)."""
+        t_arr = np.asarray(t, dtype=float)
+        if self.vertical is None:
+            return np.zeros_like(t_arr)
+        return np.interp(t_arr, self.time, self.vertical, left=0.0, right=0.0)
+
+    def _same_vertical(self, other: SampledRecord) -> bool:
+        """Both without a vertical component, or both with identical vertical samples."""
+        return (self.vertical is None and other.vertical is None) or (
+            self.vertical is not None and other.vertical is not None
+            and np.array_equal(self.vertical, other.vertical)
+        )
+
 
 @dataclass(frozen=True)
-class GroundMotion:
+class GroundMotion(SampledRecord):
     """A ground acceleration history sampled at a constant interval.
 
     Parameters
@@ -62,32 +108,14 @@ class GroundMotion:
         acc = _samples("acceleration", self.acceleration, self.name)
         if acc.size < 2:
             raise ValueError(f"acceleration needs at least 2 samples, got {acc.size}")
-        vert = None
-        if self.vertical is not None:
-            vert = _samples("vertical", self.vertical, self.name)
-            if vert.size != acc.size:
-                raise ValueError(
-                    f"vertical of ground motion {self.name!r} has {vert.size} samples, the horizontal "
-                    f"acceleration {acc.size}: the two components must have the same length (and dt)"
-                )
-            pga_v_g = float(np.max(np.abs(vert))) / STANDARD_GRAVITY
-            if pga_v_g > VERTICAL_PGA_WARN_G:
-                warnings.warn(
-                    f"vertical PGA of ground motion {self.name!r} is {pga_v_g:.3g} g, above "
-                    f"{VERTICAL_PGA_WARN_G:g} g: is it in m/s^2?", UserWarning, stacklevel=3,
-                )
-            vert.setflags(write=False)
-        dt = check.positive("dt", self.dt)
-        if not np.isfinite((acc.size - 1) * dt):
-            raise ValueError(f"dt = {check.show(self.dt)} s over {acc.size} samples gives an infinite duration")
-        if self.metadata is not None and not isinstance(self.metadata, Mapping):
-            raise TypeError(f"metadata must be a mapping or None, got {_show(self.metadata)}")
+        vert, dt, meta = _checked_parts(acc.size, self.vertical, self.dt, self.metadata, self.name, "ground motion",
+                                        f"the horizontal acceleration {acc.size}: the two components")  # fmt: skip
         acc.setflags(write=False)
         object.__setattr__(self, "acceleration", acc)
         object.__setattr__(self, "vertical", vert)
         object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "name", str(self.name))
-        object.__setattr__(self, "metadata", dict(self.metadata) if self.metadata else {})
+        object.__setattr__(self, "metadata", meta)
 
     def __reduce__(self):
         """Pickle through the constructor, so that an unpickled record is validated and frozen
@@ -102,16 +130,6 @@ class GroundMotion:
         return int(self.acceleration.size)
 
     @property
-    def time(self) -> np.ndarray:
-        """Sample times [s]."""
-        return np.arange(self.n_samples) * self.dt
-
-    @property
-    def duration(self) -> float:
-        """Time of the last sample [s]."""
-        return (self.n_samples - 1) * self.dt
-
-    @property
     def pga(self) -> float:
         """Peak ground acceleration [m/s^2]."""
         return float(np.max(np.abs(self.acceleration)))
@@ -120,16 +138,6 @@ class GroundMotion:
     def pga_g(self) -> float:
         """Peak ground acceleration [g]."""
         return self.pga / STANDARD_GRAVITY
-
-    @property
-    def has_vertical(self) -> bool:
-        """Whether the record carries a vertical component."""
-        return self.vertical is not None
-
-    @property
-    def pga_v(self) -> float:
-        """Peak vertical ground acceleration [m/s^2] (0 without a vertical component)."""
-        return 0.0 if self.vertical is None else float(np.max(np.abs(self.vertical)))
 
     @property
     def pga_v_g(self) -> float:
@@ -141,27 +149,16 @@ class GroundMotion:
         t_arr = np.asarray(t, dtype=float)
         return np.interp(t_arr, self.time, self.acceleration, left=0.0, right=0.0)
 
-    def sample_vertical(self, t: np.ndarray) -> np.ndarray:
-        """Vertical acceleration at times ``t`` [s] [m/s^2] (zeros without a vertical component)."""
-        t_arr = np.asarray(t, dtype=float)
-        if self.vertical is None:
-            return np.zeros_like(t_arr)
-        return np.interp(t_arr, self.time, self.vertical, left=0.0, right=0.0)
-
     # --- equality -----------------------------------------------------------------------
     def __eq__(self, other: object) -> bool:
         """Same name, same dt and identical samples of both components (metadata is not compared)."""
         if not isinstance(other, GroundMotion):
             return NotImplemented
-        same_vertical = (self.vertical is None and other.vertical is None) or (
-            self.vertical is not None and other.vertical is not None
-            and np.array_equal(self.vertical, other.vertical)
-        )
         return (
             self.name == other.name
             and self.dt == other.dt
             and np.array_equal(self.acceleration, other.acceleration)
-            and same_vertical
+            and self._same_vertical(other)
         )
 
     def __hash__(self) -> int:
@@ -335,7 +332,29 @@ class GroundMotion:
         return self._derived(self.acceleration[:n], self.dt, self._vertical_map(lambda v: v[:n]))
 
 
-VERTICAL_PGA_WARN_G = 3.0  # [g]: above it a vertical component is likely in the wrong unit
+def _checked_parts(n: int, vertical: Any, dt: Any, metadata: Any, record: str, kind: str,
+                   horizontals: str) -> tuple[np.ndarray | None, float, dict[str, Any]]:  # fmt: skip
+    """The validated ``vertical`` [m/s^2] (read-only, or None), ``dt`` [s] and ``metadata`` (a new
+    dict) of the record ``record`` (a ``kind``: ``"ground motion"``) of ``n`` horizontal samples;
+    ``horizontals`` (``"the horizontal acceleration {n}: the two components"``) names them in the
+    length-mismatch message."""
+    vert = None
+    if vertical is not None:
+        vert = _samples("vertical", vertical, record)
+        if vert.size != n:
+            raise ValueError(f"vertical of {kind} {record!r} has {vert.size} samples, {horizontals} must have the "
+                             "same length (and dt)")  # fmt: skip
+        pga_v_g = float(np.max(np.abs(vert))) / STANDARD_GRAVITY
+        if pga_v_g > VERTICAL_PGA_WARN_G:  # stacklevel 4: the caller of the record's constructor
+            warnings.warn(f"vertical PGA of {kind} {record!r} is {pga_v_g:.3g} g, above {VERTICAL_PGA_WARN_G:g} g: "
+                          "is it in m/s^2?", UserWarning, stacklevel=4)  # fmt: skip
+        vert.setflags(write=False)
+    dt_f = check.positive("dt", dt)
+    if not np.isfinite((n - 1) * dt_f):
+        raise ValueError(f"dt = {check.show(dt)} s over {n} samples gives an infinite duration")
+    if metadata is not None and not isinstance(metadata, Mapping):
+        raise TypeError(f"metadata must be a mapping or None, got {_show(metadata)}")
+    return vert, dt_f, dict(metadata) if metadata else {}
 
 
 def _samples(name: str, values: Any, record: str) -> np.ndarray:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -39,7 +39,7 @@ from ..model import _validate as check
 from ..units import STANDARD_GRAVITY
 from . import rotd as _rotd
 from ._component_codes import component_code
-from .ground_motion import VERTICAL_PGA_WARN_G, GroundMotion, _samples
+from .ground_motion import GroundMotion, SampledRecord, _checked_parts, _samples
 
 __all__ = ["GroundMotionPair"]
 
@@ -62,7 +62,7 @@ def _component(name: str, values: Any, record: str) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class GroundMotionPair:
+class GroundMotionPair(SampledRecord):
     """Two horizontal ground acceleration components sampled at one interval.
 
     Parameters
@@ -98,26 +98,11 @@ class GroundMotionPair:
                              "pads the shorter with zeros)")  # fmt: skip
         if h1.size < 2:
             raise ValueError(f"h1 and h2 need at least 2 samples, got {h1.size}")
-        vert = None
-        if self.vertical is not None:
-            vert = _samples("vertical", self.vertical, name)
-            if vert.size != h1.size:
-                raise ValueError(f"vertical of ground motion pair {name!r} has {vert.size} samples, the horizontals "
-                                 f"{h1.size}: the components must have the same length (and dt)")  # fmt: skip
-            pga_v_g = float(np.max(np.abs(vert))) / STANDARD_GRAVITY
-            if pga_v_g > VERTICAL_PGA_WARN_G:
-                warnings.warn(f"vertical PGA of ground motion pair {name!r} is {pga_v_g:.3g} g, above "
-                              f"{VERTICAL_PGA_WARN_G:g} g: is it in m/s^2?", UserWarning, stacklevel=3)  # fmt: skip
-            vert.setflags(write=False)
-        dt = check.positive("dt", self.dt)
-        if not np.isfinite((h1.size - 1) * dt):
-            raise ValueError(f"dt = {check.show(self.dt)} s over {h1.size} samples gives an infinite duration")
-        if self.metadata is not None and not isinstance(self.metadata, Mapping):
-            raise TypeError(f"metadata must be a mapping or None, got {check.show(self.metadata)}")
+        vert, dt, meta = _checked_parts(h1.size, self.vertical, self.dt, self.metadata, name, "ground motion pair",
+                                        f"the horizontals {h1.size}: the components")  # fmt: skip
         for arr in (h1, h2):
             arr.setflags(write=False)
-        for key, value in (("h1", h1), ("h2", h2), ("vertical", vert), ("dt", dt), ("name", name),
-                           ("metadata", dict(self.metadata) if self.metadata else {})):  # fmt: skip
+        for key, value in (("h1", h1), ("h2", h2), ("vertical", vert), ("dt", dt), ("name", name), ("metadata", meta)):
             object.__setattr__(self, key, value)
 
     def __reduce__(self):
@@ -129,10 +114,8 @@ class GroundMotionPair:
         """Same name, dt and identical samples of every component (metadata is not compared)."""
         if not isinstance(other, GroundMotionPair):
             return NotImplemented
-        same_vertical = (self.vertical is None and other.vertical is None) or (
-            self.vertical is not None and other.vertical is not None and np.array_equal(self.vertical, other.vertical))
         return (self.name == other.name and self.dt == other.dt and np.array_equal(self.h1, other.h1)
-                and np.array_equal(self.h2, other.h2) and same_vertical)  # fmt: skip
+                and np.array_equal(self.h2, other.h2) and self._same_vertical(other))  # fmt: skip
 
     def __hash__(self) -> int:
         vert = b"" if self.vertical is None else self.vertical.tobytes()
@@ -222,16 +205,6 @@ class GroundMotionPair:
         return int(self.h1.size)
 
     @property
-    def time(self) -> np.ndarray:
-        """Sample times [s]."""
-        return np.arange(self.n_samples) * self.dt
-
-    @property
-    def duration(self) -> float:
-        """Time of the last sample [s]."""
-        return (self.n_samples - 1) * self.dt
-
-    @property
     def pga(self) -> float:
         """The larger of the two components' peak accelerations [m/s^2]."""
         return float(max(np.max(np.abs(self.h1)), np.max(np.abs(self.h2))))
@@ -245,16 +218,6 @@ class GroundMotionPair:
     def pga_rotd50(self) -> float:
         """RotD50 of the peak ground acceleration (the median over rotation angles) [m/s^2]."""
         return float(self.rotd50([0.0])[0])
-
-    @property
-    def has_vertical(self) -> bool:
-        """Whether the pair carries a vertical component."""
-        return self.vertical is not None
-
-    @property
-    def pga_v(self) -> float:
-        """Peak vertical ground acceleration [m/s^2] (0 without a vertical component)."""
-        return 0.0 if self.vertical is None else float(np.max(np.abs(self.vertical)))
 
     # --- the record along the bridge's axes ---------------------------------------------------
     def components(self, incidence_deg: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -285,13 +248,6 @@ class GroundMotionPair:
         t_arr = np.atleast_1d(np.asarray(t, dtype=float))
         ax, ay = self.components(incidence_deg)
         return np.stack([np.interp(t_arr, self.time, c, left=0.0, right=0.0) for c in (ax, ay)], axis=-1)
-
-    def sample_vertical(self, t: np.ndarray) -> np.ndarray:
-        """Vertical acceleration at times ``t`` [s] [m/s^2] (zeros without a vertical component)."""
-        t_arr = np.asarray(t, dtype=float)
-        if self.vertical is None:
-            return np.zeros_like(t_arr)
-        return np.interp(t_arr, self.time, self.vertical, left=0.0, right=0.0)
 
     def component(self, i: int | str) -> GroundMotion:
         """The 1-D record of one horizontal component (0 or ``"h1"``, 1 or ``"h2"``), with the
