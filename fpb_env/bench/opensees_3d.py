@@ -47,44 +47,13 @@ import numpy as np
 
 from fpb_env.model.assembly import bearing_loads
 
+from .opensees_analysis import TOL, assembled_mass, static_loads, transient
 from .opensees_model import OPENSEES_YIELD_DISP
 from .opensees_nonlinear import _analyze, _friction_model
 
 PENDULUMS = ("element", "spring")
 FLAT_RADIUS_FACTOR = 1e6  # [-] the "spring" variant's element radius over R: its N/R and N u/R terms vanish
 AXIAL_STIFFNESS = 1e13  # [N/m] the bearings' axial spring (carries N)
-TOL = 1e-10  # [m] NormDispIncr of the transient
-
-
-def _transient(ops, beta: float = 0.0, tol: float = TOL) -> None:
-    if beta > 0.0:
-        ops.rayleigh(0.0, 0.0, beta, 0.0)  # betaK0: initial stiffness, only elements that opt in
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("BandGeneral")
-    ops.test("NormDispIncr", tol, 50)
-    ops.algorithm("Newton")
-    ops.integrator("Newmark", 0.5, 0.25)
-    ops.analysis("Transient")
-
-
-def _static_gravity(ops, loads: dict[int, float]) -> None:
-    """The static step: -W on each slider node (Z); then the loads stay constant, time 0."""
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    for node, w in loads.items():
-        ops.load(node, 0.0, 0.0, -float(w), 0.0, 0.0, 0.0)
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("BandGeneral")
-    ops.test("NormDispIncr", 1e-12, 20)
-    ops.algorithm("Newton")
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
-    if ops.analyze(1) != 0:
-        raise RuntimeError("OpenSees static gravity step failed")
-    ops.loadConst("-time", 0.0)
-    ops.wipeAnalysis()
 
 
 def _bearing(ops, tag: int, node_i: int, node_j: int, fr, radius: float, W: float, yield_disp: float,
@@ -225,16 +194,7 @@ def bridge_build(ops, spec, with_slider: bool = True, yield_disp: float = OPENSE
 
 def _mass_matrix(ops) -> tuple[np.ndarray, dict]:
     """OpenSees' assembled mass matrix of the current model and the equation of each (node, dof)."""
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("FullGeneral")
-    ops.test("NormDispIncr", 1e-12, 10)
-    ops.algorithm("Linear")
-    ops.integrator("GimmeMCK", 1.0, 0.0, 0.0)
-    ops.analysis("Transient")
-    ops.analyze(1, 0.0)
-    A = np.array(ops.printA("-ret"))
-    A = A.reshape(int(round(np.sqrt(A.size))), -1)
+    A = assembled_mass(ops)
     eqs = {}
     for nd in ops.getNodeTags():
         for d, e in enumerate(ops.nodeDOFs(nd)):
@@ -314,7 +274,7 @@ def bridge_run(ops, spec, ag: np.ndarray, record_dt: float, dt: float, n_steps: 
     n_p = long.n_piers
     W = tags["W"]
     sliders = tags["sliders"]
-    _static_gravity(ops, {nd: W[i] for i, nd in sliders.items()})
+    static_loads(ops, {nd: W[i] for i, nd in sliders.items()})
     for d in range(2):
         ops.timeSeries("Path", 2 + d, "-dt", float(record_dt), "-values", *ag[:, d].tolist())
         ops.pattern("Plain", 2 + d, 2 + d)
@@ -322,7 +282,7 @@ def bridge_run(ops, spec, ag: np.ndarray, record_dt: float, dt: float, n_steps: 
             ops.load(nd, *v.tolist())
     if vertical is not None and sliders:
         _vertical_pattern(ops, 4, vertical, record_dt, long.gravity, {nd: W[i] for i, nd in sliders.items()})
-    _transient(ops, long.damping.beta)
+    transient(ops, long.damping.beta)
     deck = [2 + i for i in range(n_p)]
 
     def read():

@@ -23,6 +23,8 @@ import fpb_env
 from fpb_env import BridgeSpec, GroundMotion, paper_bridge, simulate
 from fpb_env.model.assembly import bearing_loads
 
+from .opensees_analysis import assembled_mass, static_loads, transient
+
 OPENSEES_YIELD_DISP = 1e-5  # [m] elastic slip at breakaway of flatSliderBearing: kInit = mu_min W / u_y
 
 
@@ -209,17 +211,6 @@ def _os_ground_load(ops, model, pattern: int, series: int, ground_load: np.ndarr
         ops.load(node, *v)
 
 
-def _os_transient(ops, beta: float, tol: float = 1e-10) -> None:
-    ops.rayleigh(0.0, 0.0, beta, 0.0)  # betaK0: initial stiffness, only on elements that opt in
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("BandGeneral")
-    ops.test("NormDispIncr", tol, 50)
-    ops.algorithm("Newton")
-    ops.integrator("Newmark", 0.5, 0.25)
-    ops.analysis("Transient")
-
-
 def os_analyze(ops, n: int, dt: float) -> tuple[int, bool]:
     """``n`` transient steps of ``dt``; a step that fails is retried with NewtonLineSearch, KrylovNewton
     and ModifiedNewton -initial, then Newton resumes. Returns (steps that needed a fallback, failed)."""
@@ -261,24 +252,10 @@ def opensees_run(
     W = bearing_loads(spec)
     n_p = spec.n_piers
     fpb = [i for i in range(n_p) if spec.bearings[i].kind == "fpb"]
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    for i in fpb:
-        ops.load(31 + i, 0.0, -float(W[i]), 0.0)
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("BandGeneral")
-    ops.test("NormDispIncr", 1e-12, 20)
-    ops.algorithm("Newton")
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
-    if ops.analyze(1) != 0:
-        raise RuntimeError("OpenSees static bearing-load step failed")
-    ops.loadConst("-time", 0.0)
-    ops.wipeAnalysis()
+    static_loads(ops, {31 + i: W[i] for i in fpb}, "static bearing-load step")
     ops.timeSeries("Path", 2, "-dt", gm.dt, "-values", *gm.acceleration.tolist())
     _os_ground_load(ops, model, 2, 2)
-    _os_transient(ops, spec.damping.beta, tol)
+    transient(ops, spec.damping.beta, tol)
     tmp = Path(tempfile.mkdtemp(prefix="fpb_os_"))
     rec = {
         "db": tmp / "db.out",
@@ -358,17 +335,7 @@ def opensees_checks(ops, gm: GroundMotion) -> dict:
     for config in ("isolated", "hinged"):
         spec = paper_bridge(config)
         model = opensees_build(ops, spec, with_slider=False)
-        # mass matrix: GimmeMCK with (m, c, k) = (1, 0, 0) assembles M into the system matrix A
-        ops.constraints("Plain")
-        ops.numberer("Plain")
-        ops.system("FullGeneral")
-        ops.test("NormDispIncr", 1e-12, 10)
-        ops.algorithm("Linear")
-        ops.integrator("GimmeMCK", 1.0, 0.0, 0.0)
-        ops.analysis("Transient")
-        ops.analyze(1, 0.0)
-        A = np.array(ops.printA("-ret"))
-        A = A.reshape(int(round(np.sqrt(A.size))), -1)
+        A = assembled_mass(ops, "Plain")
         idx = [ops.nodeDOFs(nd)[d] for nd, d in map(_os_node, model.dof_labels)]
         M_os = A[np.ix_(idx, idx)]
         free = A.shape[0] == model.n_dof
@@ -394,7 +361,7 @@ def opensees_checks(ops, gm: GroundMotion) -> dict:
             ops.pattern("UniformExcitation", 2, 1, "-accel", 2)
         else:
             _os_ground_load(ops, model, 2, 2)
-        _os_transient(ops, spec.damping.beta)
+        transient(ops, spec.damping.beta)
         ops.algorithm("Linear")
         u = []
         for _ in range(int(round(T / dt))):

@@ -67,7 +67,8 @@ import fpb_env
 from fpb_env import BridgeSpec, GroundMotion
 from fpb_env.model.assembly import bearing_loads
 
-from .opensees_model import OPENSEES_YIELD_DISP, _os_ground_load, _os_transient, os_deck
+from .opensees_analysis import static_loads, transient
+from .opensees_model import OPENSEES_YIELD_DISP, _os_ground_load, os_deck
 
 HANGER_AXIAL_STIFFNESS = 1e13  # [N/m] EA/L of the pendulum hanger (as the bearing's axial spring)
 OPENSEES_HINGE_RIGIDITY = 1e2  # [-] E0 of the hinge's ElasticPP over the pier's base rotational stiffness 4EI/h
@@ -274,22 +275,8 @@ def nonlinear_run(
     n_p = spec.n_piers
     fpb = [i for i in range(n_p) if spec.bearings[i].kind == "fpb"]
     hinged = [i for i, hg in enumerate(hinge_parameters(spec, model)) if hg is not None]
-    ops.timeSeries("Linear", 1)
-    ops.pattern("Plain", 1, 1)
-    for i in fpb:
-        for node in (31 + i, 61 + i):  # the slider (friction N) and the hanger (pendulum N / R)
-            ops.load(node, 0.0, -float(W[i]), 0.0)
-    ops.constraints("Transformation")
-    ops.numberer("Plain")
-    ops.system("BandGeneral")
-    ops.test("NormDispIncr", 1e-12, 20)
-    ops.algorithm("Newton")
-    ops.integrator("LoadControl", 1.0)
-    ops.analysis("Static")
-    if ops.analyze(1) != 0:
-        raise RuntimeError("OpenSees static gravity step failed")
-    ops.loadConst("-time", 0.0)
-    ops.wipeAnalysis()
+    # W on the slider (friction N) and on the hanger (pendulum N / R) of each bearing
+    static_loads(ops, {node: W[i] for i in fpb for node in (31 + i, 61 + i)})
     ops.timeSeries("Path", 2, "-dt", gm.dt, "-values", *gm.acceleration.tolist())
     _os_ground_load(ops, model, 2, 2)
     av = getattr(gm, "vertical", None) if vertical else None
@@ -300,7 +287,7 @@ def nonlinear_run(
         for i in fpb:
             for node in (31 + i, 61 + i):
                 ops.load(node, 0.0, -float(W[i]), 0.0)
-    _os_transient(ops, spec.damping.beta, tol)
+    transient(ops, spec.damping.beta, tol)
     if fpb:  # no Rayleigh damping on the hangers: beta EA/L would filter N(t) (the bearings have none either)
         ops.region(1, "-ele", *[61 + i for i in fpb], "-rayleigh", 0.0, 0.0, 0.0, 0.0)
     tmp = Path(tempfile.mkdtemp(prefix="fpb_osnl_"))

@@ -20,7 +20,8 @@ import numpy as np
 
 from fpb_env.units import STANDARD_GRAVITY
 
-from .opensees_3d import _bearing, _static_gravity, _steps, _transient, _vertical_pattern
+from .opensees_3d import _bearing, _steps, _vertical_pattern
+from .opensees_analysis import static_loads, transient
 from .opensees_model import OPENSEES_YIELD_DISP
 
 
@@ -40,7 +41,7 @@ def rigid_mass_build(ops, mass: float, radius: float, friction, gravity: float =
     ops.mass(2, float(mass), float(mass), 0.0, 0.0, 0.0, 0.0)
     W = float(mass) * gravity
     _bearing(ops, 1, 2, 1, friction, radius, W, yield_disp, pendulum)
-    _static_gravity(ops, {2: W})
+    static_loads(ops, {2: W})
     return W
 
 
@@ -86,7 +87,7 @@ def rigid_mass_run(ops, mass: float, radius: float, friction, ag: np.ndarray, re
         ops.load(2, *load)
     if ag.shape[1] > 2:
         _vertical_pattern(ops, 4, ag[:, 2], record_dt, gravity, {2: W})
-    _transient(ops)
+    transient(ops)
 
     k_spring = W / radius if pendulum == "spring" else 0.0
 
@@ -141,7 +142,7 @@ def rigid_mass_free(ops, mass: float, radius: float, friction, v0: float, angle_
     th = np.radians(angle_deg)
     ops.setNodeVel(2, 1, float(v0 * np.cos(th)), "-commit")
     ops.setNodeVel(2, 2, float(v0 * np.sin(th)), "-commit")
-    _transient(ops)
+    transient(ops)
     rows, _, failed = _steps(ops, n_steps, dt, 1, lambda: (ops.nodeDisp(2, 1), ops.nodeDisp(2, 2)))
     ops.wipe()
     if failed:
