@@ -135,10 +135,13 @@ def test_the_parallel_batch_agrees_with_the_serial_one():
     ag = np.ascontiguousarray(rng.normal(0.0, 4.0, (n, m, 2)))
     par, ser = BatchStepper2D(b, DT, n), BatchStepper2D(b, DT, 1)
     assert par.parallel and not ser.parallel
-    par.advance(ag)
+    # the capacity as a full array (all 1, the default's value), as the env and the bench give theirs: the
+    # signatures they compile, not a second parallel compile for the default's own array (1-2 min cold)
+    cap = np.ones((n, m, par.n_friction))
+    par.advance(ag, cap)
     for i in (0, 17, 32):
         ser.reset()
-        ser.advance(ag[i : i + 1])
+        ser.advance(ag[i : i + 1], cap[i : i + 1])
         assert np.array_equal(ser.z[0], par.z[i]) and np.array_equal(ser.f[0], par.f[i])
 
 
