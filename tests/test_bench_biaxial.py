@@ -75,7 +75,8 @@ def test_bench_cli_writes_the_biaxial_key_unless_skipped(tmp_path, capsys, skipp
     from fpb_env.bench import main
 
     out = tmp_path / "b.json"
-    skip = "single,batch,accuracy,opensees,env,viaduct" + (",biaxial" if skipped else "")
+    # every other section skipped (opensees-3d too: the side by side has its own tests, test_opensees_3d.py)
+    skip = "single,batch,accuracy,opensees,opensees-3d,env,viaduct" + (",biaxial" if skipped else "")
     main(["--quick", "--repeat", "1", "--skip", skip, "--out", str(out)])
     data = json.loads(out.read_text())
     printed = capsys.readouterr().out
