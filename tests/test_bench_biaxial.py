@@ -70,7 +70,9 @@ def test_bench_biaxial_rows_exist_and_are_positive(kobe2):
     assert isinstance(out["goal_single_met"], bool) and isinstance(out["goal_batch_met"], bool)
 
 
-@pytest.mark.parametrize("skipped", [False, True])
+# not skipped: expensive (~15-50 s of timed runs on a loaded machine), for the default suite's
+# test_bench_smoke.py runs the same section through the same CLI and asserts the same keys
+@pytest.mark.parametrize("skipped", [pytest.param(False, marks=pytest.mark.expensive), True])
 def test_bench_cli_writes_the_biaxial_key_unless_skipped(tmp_path, capsys, skipped):
     from fpb_env.bench import main
 

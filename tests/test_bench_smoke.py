@@ -76,6 +76,9 @@ def test_bench_quick_runs_and_writes_json(tmp_path):
     # 5. viaduct scaling: fitted exponents for both linear paths
     assert {r["spans"] for r in data["viaduct"]["rows"]} >= {10, 30}
     assert set(data["viaduct"]["fits"]) == {"modal", "full"}
+    # the bidirectional section through the CLI (test_bench_biaxial.py checks its rows in detail)
+    assert "[biaxial]" in proc.stdout and data["biaxial"]["single"] and data["biaxial"]["batch"]
+    assert all(r["steps_per_s_2d"] > 0 for r in data["biaxial"]["single"])
 
 
 def test_opensees_full_kobe_matches_ours():
