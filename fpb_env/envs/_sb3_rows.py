@@ -42,6 +42,8 @@ class RowsSB3VecEnv(VecEnv):
 
     #: attributes whose values differ by sub-env (read from ``venv.get_attr``)
     per_env: tuple[str, ...] = ()
+    #: the end of ``set_attr``'s refusal
+    _set_attr_hint = "; build a new one with the wanted kwargs"
 
     def __init__(self, venv: Any, info_keys: tuple[str, ...], step_info: bool = True) -> None:
         self.venv, self.info_keys, self.step_info = venv, info_keys, step_info
@@ -144,8 +146,6 @@ class RowsSB3VecEnv(VecEnv):
             )
         for i in self._get_indices(indices):
             self._user_attrs[i][attr_name] = value
-
-    _set_attr_hint = "; build a new one with the wanted kwargs"
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None,
                    **method_kwargs) -> list[Any]:  # fmt: skip
