@@ -85,13 +85,16 @@ def parse(argv):
     p.add_argument("--headroom", action="store_true",
                    help="print the headroom table of --task (agents.headroom): passive tuned on training, "
                         "passive and causal ceilings, oracle")
-    p.add_argument("--task", default=None, help="a task id of fpb_env.benchmark.tasks (with --headroom)")
+    p.add_argument("--task", default=None,
+                   help="a task id of fpb_env.benchmark.tasks: its whole comparison (its env, criterion and "
+                        "splits), or with --headroom its headroom table")
     argv = list(argv)
     return p.parse_args(argv[1:] if argv[:1] == ["--"] else argv)  # `fpb-env compare -- ...`
 
 
-def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
-    """``(out, tuned parameters or None, output file names)``; raises :class:`UsageError`."""
+def _check_paths(args, all_specs=None) -> tuple[Path, dict | None, list[str]]:
+    """``(out, tuned parameters or None, output file names)``; raises :class:`UsageError`
+    (``all_specs``: the controllers ``--tuned`` may name; default :func:`specs`)."""
     out = check_output_dir(args.out, "--out")
     for d in args.records or []:
         check_input_dir(d, "--records")
@@ -115,7 +118,7 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON: {exc}") from exc
         if not isinstance(tuned, dict):
             raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON (not an object)")
-        check_tuned(tuned, args.tuned)
+        check_tuned(tuned, args.tuned, all_specs)
     for p in args.rl or []:
         path = Path(p)
         if not (path.exists() or path.with_suffix(".zip").is_file()):
@@ -125,11 +128,11 @@ def _check_paths(args) -> tuple[Path, dict | None, list[str]]:
     return out, tuned, files
 
 
-def check_tuned(tuned: dict, path: str) -> None:
+def check_tuned(tuned: dict, path: str, all_specs=None) -> None:
     """``tuned`` has the shape of the ``tuned.json`` that ``fpb-env compare`` writes: each key a
     tuned controller, each value ``{"params": {name: value}}`` with the controller's tuned
     parameter names and numbers (or strings) like those of its grid; raises :class:`UsageError`."""
-    grids = {sp.name: sp.grid for sp in specs() if sp.grid}
+    grids = {sp.name: sp.grid for sp in (specs() if all_specs is None else all_specs) if sp.grid}
     for name, entry in tuned.items():
         where = f"--tuned {path!r}: {name!r}"
         if name not in grids:
@@ -209,12 +212,22 @@ def _section(pga, records, sets, set_of, cluster, args, runs, rlr, groups, best_
 def main(argv: list[str] | None = None) -> int:
     """Run the comparison; returns the exit status (0, or 2 on refusal/bad input)."""
     args = parse(sys.argv[1:] if argv is None else argv)
-    if args.headroom or args.task is not None:
-        if not args.headroom:
-            return fail("--task is used with --headroom")
+    if args.headroom:
         from ..headroom.cli import run
 
         return run(args)
+    task = None
+    if args.task is not None:
+        from .task import configure_1d
+
+        try:
+            task = configure_1d(args)
+        except ValueError as exc:
+            return fail(exc)
+        if task.bidirectional:
+            from .main2d import run_2d
+
+            return run_2d(args, task, list(sys.argv[1:] if argv is None else argv), _check_paths)
     args.out = "results/compare" if args.out is None else args.out
     try:  # one BLAS thread: many small products, on machines shared with training runs
         from threadpoolctl import threadpool_limits
@@ -225,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     log = lambda s: print(s, flush=True)  # noqa: E731
     t_start = time.perf_counter()
     try:  # every path the user gave, checked before anything runs
-        out, tuned, files = _check_paths(args)
+        out, tuned, files = _check_paths(args, getattr(args, "task_specs", None))
     except UsageError as exc:
         return fail(exc)
     existing = [out / f for f in files if (out / f).exists()] + (
@@ -255,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     cache = None if args.no_cache else ResultCache(args.cache)
     synthetic = [s for s, _ in sets] == ["synthetic"]
     quick = args.quick or (synthetic and not args.full)
-    all_specs = specs()
+    all_specs = specs() if task is None else args.task_specs
     t0 = time.perf_counter()
     if args.tuned:
         log(f"tuned parameters from {args.tuned}")

@@ -126,15 +126,23 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
         w.writerows(rows)
 
 
-def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime) -> None:
+CRITERIA_TEXT = ("Criteria: see `fpb_env.analysis.metrics`; score = (J1_iso + J3_iso + J9/J9_hinged)/3 per record, "
+                 "averaged.")  # fmt: skip
+
+
+def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime, *,
+                  cols: list[str] | None = None, conv_cols: list[str] | None = None,
+                  criteria_text: str = CRITERIA_TEXT, extra: dict | None = None) -> None:  # fmt: skip
     """``summary.md``, ``per_record.csv``, ``summary.csv``, ``results.json`` (the first section's
-    keys as before, every intensity under ``by_pga``) and ``tuned.json`` (unless ``--tuned``)."""
+    keys as before, every intensity under ``by_pga``) and ``tuned.json`` (unless ``--tuned``).
+    ``cols`` / ``conv_cols`` / ``criteria_text``: the tables' columns and the criterion's line
+    (default the 1-D comparison's); ``extra`` more keys of ``results.json``."""
     out.mkdir(parents=True, exist_ok=True)
-    conv_cols = [f"{k}_conv" for k in RAW]
+    cols = COLS if cols is None else cols
+    conv_cols = [f"{k}_conv" for k in RAW] if conv_cols is None else conv_cols
     md = ["# Controller comparison", "", f"Test sets: {', '.join(f'{s} ({len(r)})' for s, r in sets)}; "
           f"seeds {args.seeds}; intensities {[s['label'] for s in sections]}.", "",
-          "Criteria: see `fpb_env.analysis.metrics`; score = (J1_iso + J3_iso + J9/J9_hinged)/3 per record, "
-          "averaged. Rows marked (non-causal) know the record in advance: bounds, not controllers. Intervals: "
+          f"{criteria_text} Rows marked (non-causal) know the record in advance: bounds, not controllers. Intervals: "
           "95 % percentile bootstrap resampling recordings (the a/b components of a FEMA P695 recording "
           "together).", ""]  # fmt: skip
     for sec in sections:
@@ -144,7 +152,7 @@ def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, t
         for s_name, sm in [("all test records", summ)] + [(s, by_set[s]) for s, _ in sets]:
             for stat in ("mean", "worst"):
                 md += [f"## {stat}, {s_name} (normalised by the isolated bridge; {lab})", "",
-                       table_text(sm, order, stat, md=True), ""]
+                       table_text(sm, order, stat, cols, md=True), ""]
             md += [f"## mean, {s_name} (normalised by the conventional bridge; {lab})", "",
                    table_text(sm, order, "mean", conv_cols, md=True), ""]  # fmt: skip
             extra = new_table_text(sm, order, "mean", md=True)
@@ -177,5 +185,5 @@ def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, t
     res = {"argv": argv, "sets": {s: [g.name for g in r] for s, r in sets}, "tuned": tuned,
            "best_constant": best_constant, **{k: main[k] for k in keep}, "pga_g": main["pga_g"],
            "tune_seconds": t_tune, "runtime_seconds": runtime, "timings": timings, "rows": main["rows"],
-           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}}  # fmt: skip
+           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}, **(extra or {})}  # fmt: skip
     (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1))

@@ -27,6 +27,9 @@ def run(args: Any) -> int:
         if args.task is None:
             raise UsageError("--headroom needs --task ID")
         tk = get_task(args.task)
+        if tk.bidirectional:
+            raise UsageError(f"--headroom: the headroom grids are the 1-D envs'; the bidirectional task "
+                             f"{tk.env_id!r} has its comparison: fpb-env compare --task {tk.env_id}")
         out = None
         if args.out is not None:
             if not str(args.out).endswith(".json"):

@@ -100,7 +100,16 @@ def causal(channel: str) -> list[Candidate]:
 
 
 def load_set(name: str) -> list:
-    """The records of a named set (:data:`fpb_env.benchmark.tasks.TRAIN_SETS` ...)."""
+    """The records of a named set (:data:`fpb_env.benchmark.tasks.TRAIN_SETS` ...; the ``-pairs``
+    sets of the bidirectional task are ``GroundMotionPair`` s)."""
+    if name == "synthetic-pairs-train":  # the bidirectional task's (record pairs)
+        from ..compare.runs2d import synthetic_training_pairs
+
+        return synthetic_training_pairs()
+    if name in ("farfield-pairs", "nearfield-pairs"):
+        from fpb_env.motion.pair_loading import load_fema_p695_pairs
+
+        return list(load_fema_p695_pairs(name.removesuffix("-pairs")))
     if name == "synthetic-train":
         from ..compare.runs import training_suite
 

@@ -24,6 +24,30 @@ Tasks (:data:`TASKS`):
   measures' ``residual_bearing_disp``), ``D_r,lim`` = :data:`RESIDUAL_LIMIT`. The friction env
   has no device, so J9 = 0 and the score is ``(J1 + J3 + D_r / D_r,lim) / 3``.
 
+* ``fpb_env/FPBBridge2D-v0`` -- bidirectional: the bridge shaken by both horizontal components
+  of each record pair at once, the abutment device in each direction (two actions), the v1
+  criterion on resultant peaks:
+
+      score = (VPR / VPR_iso + DBR / DBR_iso + FDR / FDR_hinged) / 3
+
+  ``VPR`` the peak resultant pier base shear ``max_i max_t sqrt(VPx_i^2 + VPy_i^2)``, ``DBR``
+  the peak resultant bearing sliding (deck minus pier top: what the bearing's displacement
+  capacity limits), ``FDR`` the peak resultant force of the two devices; the isolated bridge
+  (both devices at 0) and the hinged one (both at 1) on the same pair and angle. Why: v1's
+  terms, per direction, are the pier's demand, the isolator's demand and the abutment's; with
+  two components the demands that the designer checks are the resultants (the FPB's friction
+  and its displacement capacity are circular: Mosqueda, Whittaker & Fenves 2004, "Characterization
+  and modeling of friction pendulum bearings subjected to multiple components of excitation",
+  J. Struct. Eng. 130(3):433-442, who found that only a coupled, resultant-based model
+  matches bidirectional tests; a bearing's displacement capacity is a radius), and a pier
+  shaken in two directions is checked on its resultant shear. The per-direction ratios (v1's form in each
+  direction) would let a controller trade one direction's peak against the other's. Splits: training on 8 synthetic pairs
+  (two independent Clough-Penzien components each) and the 22 FEMA P695 far-field pairs; test
+  on the 28 near-field pairs (both components of each recording, component a along the deck:
+  incidence 0 deg, :data:`BIDIRECTIONAL_INCIDENCE`). Its evaluation is
+  :mod:`fpb_env.benchmark.batch2d`, whose raw criteria name the resultant peaks ``J1``, ``J3``,
+  ``J9`` so that the score is :func:`~fpb_env.benchmark.criterion.record_score` itself.
+
 The residual limit. EN 1998-2:2005 (Eurocode 8, bridges), clause 7.7.1 "lateral restoring
 capability", bounds the isolation system's residual displacement by ``d_r = F_0 / K_p``, the
 force at zero displacement over the post-elastic (restoring) stiffness; for a friction pendulum
@@ -58,6 +82,13 @@ RESIDUAL_KEY = "residual_bearing_disp"  # the measures' entry [m]
 #: Clough-Penzien motions (seeds 1000-1007), the FEMA P695 far-field set and its validation
 #: part, the paper's three records and the FEMA P695 near-field set
 TRAIN_SETS = ("synthetic-train", "farfield")
+#: the bidirectional task's record sets (pairs; ``agents.headroom.grids.load_set``): 8 synthetic
+#: pairs (seeds 1000-1007), the FEMA P695 far-field pairs and the near-field pairs
+TRAIN_SETS_2D = ("synthetic-pairs-train", "farfield-pairs")
+TEST_SETS_2D = ("nearfield-pairs",)
+BIDIRECTIONAL_ENV = "fpb_env/FPBBridge2D-v0"
+#: [deg] the bidirectional task's incidence angle: component a of each pair along the deck
+BIDIRECTIONAL_INCIDENCE = (0.0,)
 VALIDATION_SETS = ("farfield-val",)
 TEST_SETS = ("paper", "nearfield")
 
@@ -81,12 +112,15 @@ class Task:
     score : callable
         ``score(row, ref) -> float``: the per-record criterion [-] of the raw criteria ``row``
         (as the batched measures) against the record's references (``isolated``, ``hinged``).
-    channel : {"device", "friction"}
-        The action channel the task's controllers drive.
+    channel : {"device", "friction", "devices"}
+        The action channel the task's controllers drive (``"devices"``: the two devices of the
+        bidirectional env).
     train, validation, test : tuple of str
         The record sets of each split (:data:`TRAIN_SETS` ...).
     criterion : str
         The criterion as a formula (docs).
+    incidence_deg : tuple of float
+        The incidence angles [deg] of a bidirectional task's pairs (empty for the 1-D tasks).
     """
 
     env_id: str
@@ -97,6 +131,12 @@ class Task:
     validation: tuple[str, ...] = VALIDATION_SETS
     test: tuple[str, ...] = TEST_SETS
     criterion: str = ""
+    incidence_deg: tuple[float, ...] = ()
+
+    @property
+    def bidirectional(self) -> bool:
+        """Whether the task runs on record pairs (the 2-D env)."""
+        return bool(self.incidence_deg)
 
 
 TASKS: dict[str, Task] = {
@@ -107,6 +147,10 @@ TASKS: dict[str, Task] = {
     RECENTRE_ENV: Task(RECENTRE_ENV, "re-centring with bearing friction", recentre_score, "friction",
                        criterion="(J1/J1_iso + J3/J3_iso + J9/J9_hinged + D_r/D_r,lim) / 3, "
                                  f"D_r,lim = {RESIDUAL_LIMIT:.4f} m"),
+    BIDIRECTIONAL_ENV: Task(BIDIRECTIONAL_ENV, "bidirectional: the two abutment devices, resultant peaks",
+                            record_score, "devices", train=TRAIN_SETS_2D, validation=(), test=TEST_SETS_2D,
+                            criterion="(VPR/VPR_iso + DBR/DBR_iso + FDR/FDR_hinged) / 3 on resultant peaks",
+                            incidence_deg=BIDIRECTIONAL_INCIDENCE),
 }  # fmt: skip
 
 

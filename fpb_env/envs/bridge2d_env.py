@@ -136,3 +136,17 @@ class FPBBridge2DEnv(gym.Env):  # noqa: D101  (the page is _env2d_doc.ENV2D_DOC)
             self._done = True
             out["peaks"] = core.peaks(self._pk[0])
         return obs, float(reward[0]), terminated, False, out
+
+    def episode_result(self) -> dict[str, Any]:
+        """The episode so far (or the one that ended): ``peaks`` (as ``info["peaks"]``, kN and
+        cm), ``criterion_peaks`` (the resultant pier shear [N], bearing sliding [m] and device
+        force [N] of the criterion), ``terms`` (each over its reference, ``[VP / VP_iso,
+        DB / DB_iso, F / F_hinged]``) and ``score`` (their mean: minus the return, without a
+        capacity termination), ``ground_motion`` and ``incidence_deg``."""
+        if self.ground_motion is None:
+            raise RuntimeError("no episode yet: call reset()")
+        M = self.core.criterion_peaks(self._pk)[0]
+        terms = M * self._inv[0]
+        return {"peaks": self.core.peaks(self._pk[0]), "criterion_peaks": M.tolist(), "terms": terms.tolist(),
+                "score": float(terms.sum() / terms.size), "ground_motion": self.ground_motion.name,
+                "incidence_deg": self.incidence_deg}  # fmt: skip

@@ -60,7 +60,7 @@ class FPBBridge2DVectorEnv(VectorEnv):
 
     ``reset_rows(index, seeds, options)`` (reset some sub-envs; their reset infos),
     ``advance(actions)`` (one control step of every sub-env; the number that ended),
-    ``end_info(i)`` and the live arrays ``observations``, ``rewards``, ``terminations``,
+    ``end_info(i)``, ``criterion_peaks(i)`` and the live arrays ``observations``, ``rewards``, ``terminations``,
     ``truncations``, ``info_rows`` (``STEP_KEYS`` by ``num_envs``): the SB3 adapter
     (``fpb_env.envs.sb3_vec2d``) runs on these.
     """
@@ -196,6 +196,11 @@ class FPBBridge2DVectorEnv(VectorEnv):
     def end_info(self, i: int) -> dict[str, Any]:
         """The end-of-episode info of sub-env ``i`` (its peaks)."""
         return {"peaks": self.core.peaks(self._pk[i])}
+
+    def criterion_peaks(self, i: int) -> np.ndarray:
+        """The criterion's running peaks ``M`` (3,) of sub-env ``i``: the resultant pier shear
+        [N], bearing sliding [m] and device force [N] (``Env2DCore.criterion_peaks``)."""
+        return self.core.criterion_peaks(self._pk[i : i + 1])[0]
 
     def _check_actions(self, actions: Any) -> np.ndarray:
         return self.core.checked_actions(actions, (self.num_envs, self.core.n_act))
