@@ -184,7 +184,7 @@ def run_2d(args: Any, tk: Any, argv: list[str], check_paths: Any) -> int:
     print("\n".join(text))
     write_outputs(out, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime, cols=COLS_2D,
                   conv_cols=CONV_COLS_2D, criteria_text=CRITERIA_2D,
-                  extra={"task": tk.env_id, "incidence_deg": list(incidence),
+                  results_extra={"task": tk.env_id, "incidence_deg": list(incidence),
                          "controllers": {n: {"group": g, "params": json.loads(json.dumps(p, default=str))}
                                          for n, g, _, p in runs}})  # fmt: skip
     written = [f for f in files if not (args.no_figures and f.endswith(".png"))]

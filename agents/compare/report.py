@@ -132,11 +132,11 @@ CRITERIA_TEXT = ("Criteria: see `fpb_env.analysis.metrics`; score = (J1_iso + J3
 
 def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, timings, t_tune, runtime, *,
                   cols: list[str] | None = None, conv_cols: list[str] | None = None,
-                  criteria_text: str = CRITERIA_TEXT, extra: dict | None = None) -> None:  # fmt: skip
+                  criteria_text: str = CRITERIA_TEXT, results_extra: dict | None = None) -> None:  # fmt: skip
     """``summary.md``, ``per_record.csv``, ``summary.csv``, ``results.json`` (the first section's
     keys as before, every intensity under ``by_pga``) and ``tuned.json`` (unless ``--tuned``).
     ``cols`` / ``conv_cols`` / ``criteria_text``: the tables' columns and the criterion's line
-    (default the 1-D comparison's); ``extra`` more keys of ``results.json``."""
+    (default the 1-D comparison's); ``results_extra`` more keys of ``results.json``."""
     out.mkdir(parents=True, exist_ok=True)
     cols = COLS if cols is None else cols
     conv_cols = [f"{k}_conv" for k in RAW] if conv_cols is None else conv_cols
@@ -185,5 +185,5 @@ def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, t
     res = {"argv": argv, "sets": {s: [g.name for g in r] for s, r in sets}, "tuned": tuned,
            "best_constant": best_constant, **{k: main[k] for k in keep}, "pga_g": main["pga_g"],
            "tune_seconds": t_tune, "runtime_seconds": runtime, "timings": timings, "rows": main["rows"],
-           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}, **(extra or {})}  # fmt: skip
+           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}, **(results_extra or {})}  # fmt: skip
     (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1))
