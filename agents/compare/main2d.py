@@ -43,7 +43,8 @@ CRITERIA_2D = ("Criteria on resultant peaks (`fpb_env.benchmark.batch2d`): J1_is
                "isolated bridge's, J3_iso = peak resultant bearing sliding / the isolated bridge's, J9 = peak "
                "resultant device force / W, J9_hinged = over the hinged bridge's; score = (J1_iso + J3_iso + "
                "J9_hinged)/3 per pair, averaged.")  # fmt: skip
-FEMA_SETS = {"nearfield": "", "nearfield_pulse": "p695_nearfield_pulse_", "nearfield_no_pulse": "p695_nearfield_no_pulse_"}
+FEMA_SETS = {"nearfield": "", "nearfield_pulse": "p695_nearfield_pulse_",
+             "nearfield_no_pulse": "p695_nearfield_no_pulse_"}
 
 
 def refused(args: Any) -> str | None:

@@ -185,5 +185,6 @@ def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, t
     res = {"argv": argv, "sets": {s: [g.name for g in r] for s, r in sets}, "tuned": tuned,
            "best_constant": best_constant, **{k: main[k] for k in keep}, "pga_g": main["pga_g"],
            "tune_seconds": t_tune, "runtime_seconds": runtime, "timings": timings, "rows": main["rows"],
-           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections}, **(results_extra or {})}  # fmt: skip
+           "by_pga": {sec["label"]: {k: sec[k] for k in (*keep, "pga_g")} for sec in sections},
+           **(results_extra or {})}  # fmt: skip
     (out / "results.json").write_text(json.dumps(to_jsonable(res), indent=1))

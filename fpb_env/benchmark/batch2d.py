@@ -226,7 +226,8 @@ class BatchRunner2D:
                 crit = criteria_of(raw, refs[sp.key]) if refs is not None else {}
                 out[j][k] = Episode2D(record=sp.key, seed=sp.seed, pga_g=sp.pga_g,
                                       incidence_deg=float(sp.incidence_deg), measures=raw, criteria=crit,
-                                      ret=float(ret[r]), peaks=env.end_info(r)["peaks"], steps=int(steps[r]))  # fmt: skip
+                                      ret=float(ret[r]), peaks=env.end_info(r)["peaks"],
+                                      steps=int(steps[r]))  # fmt: skip
             start(ended)
         return [[e for e in eps if e is not None] for eps in out]
 

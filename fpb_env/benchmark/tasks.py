@@ -35,18 +35,18 @@ Tasks (:data:`TASKS`):
   capacity limits), ``FDR`` the peak resultant force of the two devices; the isolated bridge
   (both devices at 0) and the hinged one (both at 1) on the same pair and angle. Why: v1's
   terms, per direction, are the pier's demand, the isolator's demand and the abutment's; with
-  two components the demands that the designer checks are the resultants (the FPB's friction
-  and its displacement capacity are circular: Mosqueda, Whittaker & Fenves 2004, "Characterization
-  and modeling of friction pendulum bearings subjected to multiple components of excitation",
-  J. Struct. Eng. 130(3):433-442, who found that only a coupled, resultant-based model
-  matches bidirectional tests; a bearing's displacement capacity is a radius), and a pier
-  shaken in two directions is checked on its resultant shear. The per-direction ratios (v1's form in each
-  direction) would let a controller trade one direction's peak against the other's. Splits: training on 8 synthetic pairs
-  (two independent Clough-Penzien components each) and the 22 FEMA P695 far-field pairs; test
-  on the 28 near-field pairs (both components of each recording, component a along the deck:
-  incidence 0 deg, :data:`BIDIRECTIONAL_INCIDENCE`). Its evaluation is
-  :mod:`fpb_env.benchmark.batch2d`, whose raw criteria name the resultant peaks ``J1``, ``J3``,
-  ``J9`` so that the score is :func:`~fpb_env.benchmark.criterion.record_score` itself.
+  two components the demands that the designer checks are the resultants (the FPB's friction and
+  its displacement capacity are circular: Mosqueda, Whittaker & Fenves 2004, "Characterization
+  and modeling of friction pendulum bearings subjected to multiple components of excitation", J.
+  Struct. Eng. 130(3):433-442, who found that only a coupled, resultant-based model matches
+  bidirectional tests; a bearing's displacement capacity is a radius), and a pier shaken in two
+  directions is checked on its resultant shear. The per-direction ratios (v1's form in each
+  direction) would let a controller trade one direction's peak against the other's. Splits:
+  training on 8 synthetic pairs (two independent Clough-Penzien components each) and the 22 FEMA
+  P695 far-field pairs; test on the 28 near-field pairs (both components of each recording,
+  component a along the deck: incidence 0 deg, :data:`BIDIRECTIONAL_INCIDENCE`). Its evaluation
+  is :mod:`fpb_env.benchmark.batch2d`, whose raw criteria name the resultant peaks ``J1``,
+  ``J3``, ``J9`` so that the score is :func:`~fpb_env.benchmark.criterion.record_score` itself.
 
 The residual limit. EN 1998-2:2005 (Eurocode 8, bridges), clause 7.7.1 "lateral restoring
 capability", bounds the isolation system's residual displacement by ``d_r = F_0 / K_p``, the

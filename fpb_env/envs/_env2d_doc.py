@@ -145,6 +145,32 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
     different dt or length are refused), or a list of these. Records with a vertical component
     are refused (the bearings' normal loads are constant in the envs).
 
+    ## Task
+
+    ``fpb_env/FPBBridge2D-v0`` is the bidirectional task of the control suite
+    (``fpb_env.benchmark.tasks``): its criterion is the env's (above: resultant peak pier shear
+    and bearing sliding over the isolated bridge's, the devices' resultant force over the
+    hinged bridge's), its float64 return minus that score (``tests/test_compare_2d.py``). Its
+    splits: tuning on 8 synthetic pairs (two independent Clough-Penzien components) and the 22
+    FEMA P695 far-field pairs, testing on the 28 near-field pairs, component a along the deck
+    (incidence 0 deg). ``fpb-env compare --task fpb_env/FPBBridge2D-v0 --fema nearfield`` runs its
+    comparison (``agents.compare.main2d``): constant levels of both devices, the classical 1-D
+    laws applied per direction (``agents.control2d.PerDirection``), the isolated, hinged and
+    conventional bridges, and the per-pair best level (non-causal). Measured (one seed, the
+    machine loaded):
+
+    | controller | mean score [95 % interval] | paired difference to the training-tuned constant |
+    | --- | --- | --- |
+    | isolated (both devices at 0) | 0.6667 | +0.0679 [+0.0341, +0.1037] |
+    | constant 0.025 (tuned on training) | 0.5988 [0.5629, 0.6325] | |
+    | constant 0.05 (the best level on the test pairs) | 0.5875 [0.5364, 0.6353] | -0.0113 [-0.0362, +0.0108] |
+    | intensity ratchet per direction | 0.5817 [0.5237, 0.6350] | -0.0171 [-0.0534, +0.0125] |
+    | Lyapunov bang-bang per direction | 0.6297 [0.5851, 0.6753] | +0.0309 [+0.0135, +0.0478] |
+    | per-pair best level (non-causal) | 0.5293 [0.4809, 0.5717] | -0.0695 [-0.1035, -0.0432] |
+
+    No causal law beats the tuned constant with an interval below 0 (the headroom grids of
+    ``agents.headroom`` are the 1-D envs'; ``--headroom`` refuses this task).
+
     ## Version History
 
     * v0 (issue 21): initial release: the two abutment devices (and an isotropic friction
