@@ -170,7 +170,7 @@ def test_one_d_options_are_refused_for_the_2d_task_before_any_work(opt, capsys, 
     (["--task", "fpb_env/Nope-v0"], "task must be one of"),
     (["--task", "fpb_env/FPBBridgeRecentre-v0"], "--headroom"),
     (["--task", "fpb_env/FPBBridge-v1", "--records"], "--records"),
-    (["--headroom", "--task", BIDIRECTIONAL_ENV], "fpb-env compare --task"),
+    (["--headroom", "--task", BIDIRECTIONAL_ENV, "--bootstrap", "0"], "--bootstrap"),
 ])  # fmt: skip
 def test_task_errors_name_the_option(argv, match, capsys, tmp_path):
     assert compare_main([*argv, "--out", str(tmp_path / "o.json" if "--headroom" in argv else tmp_path / "o")]) == 2
@@ -260,3 +260,24 @@ def test_the_studies_run_on_fema_p695_pairs():
     assert (lad["scale_factor"] > 0).all() and lad.filter(like="DBR").to_numpy().max() > 0
     sw = incidence_sweep(bridge, pairs[0], [0.0, 45.0, 90.0])
     assert list(sw["incidence_deg"]) == [0.0, 45.0, 90.0]
+
+
+def test_headroom_table_of_the_2d_task_on_short_pairs():
+    """The four rows on record pairs (tiny grids): the passive ceiling is the best passive test
+    mean, the oracle at or below it, the causal ceiling the causal law's own mean."""
+    from agents.headroom import table_text
+    from agents.headroom.grids import Candidate
+    from agents.headroom.table import ROWS
+    from agents.headroom.twod import causal_2d, headroom_2d
+
+    train = [GroundMotionPair(p.h1, p.h2, p.dt, f"tr{i}") for i, p in enumerate(short_pairs(2, 1.5))]
+    test = short_pairs(2, 1.5)
+    passive = [Candidate(ConstantLevels, {"level": 0.0}), Candidate(ConstantLevels, {"level": 0.2})]
+    res = headroom_2d(task(BIDIRECTIONAL_ENV), train, test, passive, causal_2d()[:1], n_boot=50, log=lambda s: None)
+    assert list(res["rows"]) == list(ROWS)
+    means = {r["setting"]: r["test"] for r in res["passive_grid"]}
+    assert res["rows"][ROWS[1]]["score"]["mean"] == pytest.approx(min(means.values()), abs=1e-12)
+    assert res["rows"][ROWS[3]]["score"]["mean"] <= res["rows"][ROWS[1]]["score"]["mean"] + 1e-12
+    assert res["rows"][ROWS[2]]["score"]["mean"] == pytest.approx(res["causal_grid"][0]["test"], abs=1e-12)
+    assert means["ConstantLevels(level=0.0)"] == pytest.approx(2.0 / 3.0, abs=1e-12)
+    assert "headroom of fpb_env/FPBBridge2D-v0" in table_text(res)

@@ -159,7 +159,7 @@ def write_outputs(out: Path, args, argv, sets, sections, tuned, best_constant, t
             if extra:
                 md += [f"## mean, {s_name}: pier ductility, hinge dissipation, residuals [m] ({lab})", "", extra, ""]
         md += [f"## Goals ({lab})", "", "```", goals_text(sec["goals"]), "```", ""]
-    md += ["## Tuned parameters", "", "```json", json.dumps({k: {"params": v["params"], "train_score": v["score"]}
+    md += ["## Tuned parameters", "", "```json", json.dumps({k: {"params": v["params"], "train_score": v.get("score")}
                                                             for k, v in tuned.items()}, indent=1), "```", "",
            "## Time per part [s]", "", "```", json.dumps({k: round(v, 2) for k, v in timings.items()}, indent=1),
            "```", ""]  # fmt: skip

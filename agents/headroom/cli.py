@@ -2,7 +2,8 @@
 
 Loads the task's training and test records (:mod:`fpb_env.benchmark.tasks`,
 :func:`agents.headroom.load_split`), runs :func:`agents.headroom.headroom` with the grids of
-:mod:`agents.headroom.grids`, prints the table and writes the JSON result to ``--out``.
+:mod:`agents.headroom.grids` (a bidirectional task: :func:`agents.headroom.twod.headroom_2d`),
+prints the table and writes the JSON result to ``--out``.
 """
 
 from __future__ import annotations
@@ -27,9 +28,6 @@ def run(args: Any) -> int:
         if args.task is None:
             raise UsageError("--headroom needs --task ID")
         tk = get_task(args.task)
-        if tk.bidirectional:
-            raise UsageError(f"--headroom: the headroom grids are the 1-D envs'; the bidirectional task "
-                             f"{tk.env_id!r} has its comparison: fpb-env compare --task {tk.env_id}")
         out = None
         if args.out is not None:
             if not str(args.out).endswith(".json"):
@@ -50,8 +48,13 @@ def run(args: Any) -> int:
     except (ValueError, ImportError, OSError) as exc:
         return fail(exc)
     cache = None if args.no_cache else ResultCache(args.cache)
-    res = headroom(tk, train, test, PASSIVE[tk.channel], causal(tk.channel), oracle_extra=ORACLE_EXTRA[tk.channel],
-                   cache=cache, n_boot=args.bootstrap)
+    if tk.bidirectional:  # record pairs: the 2-D grids (agents.headroom.twod)
+        from .twod import headroom_2d
+
+        res = headroom_2d(tk, train, test, cache=cache, n_boot=args.bootstrap)
+    else:
+        res = headroom(tk, train, test, PASSIVE[tk.channel], causal(tk.channel),
+                       oracle_extra=ORACLE_EXTRA[tk.channel], cache=cache, n_boot=args.bootstrap)
     res["seconds"]["total"] = time.perf_counter() - t0
     print(table_text(res))
     print("time per part [s]: " + "; ".join(f"{k} {v:.1f}" for k, v in res["seconds"].items()))
