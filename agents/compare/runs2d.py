@@ -3,10 +3,12 @@ the controllers, the training pairs, the tuning and the rows.
 
 Controllers (:func:`specs_2d`), all on the env's two abutment devices:
 
-* passive -- both devices at one constant level (the levels of :data:`LEVELS_2D`; the best on
-  the training pairs is the ``constant`` row); the isolated (both at 0) and the hinged bridge
-  (both at 1) are the references themselves (their rows are computed from the reference runs:
-  ratios 1, 1, 0 for the isolated bridge exactly), and the conventional bridge is a baseline;
+* passive -- both devices at one constant level (the levels of :data:`LEVELS_2D`), and the best
+  setting on the training pairs of the x levels :data:`LEVELS_2D` by the y levels
+  :data:`LEVELS_Y_2D` (``constant_<x>_<y>`` when they differ: the best constant); the isolated
+  (both at 0) and the hinged bridge (both at 1) are the references themselves (their rows are
+  computed from the reference runs: ratios 1, 1, 0 for the isolated bridge exactly), and the
+  conventional bridge is a baseline;
 * semi-active -- the classical 1-D laws applied per direction
   (:class:`agents.control2d.PerDirection`: each device's law on its own direction's deck-end
   motion): the Lyapunov bang-bang law, Inaudi's modulated friction, the intensity ratchet (on
@@ -44,6 +46,10 @@ from ..semi_active import ClippedOptimal, LyapunovBangBang, ModulatedFriction
 
 #: the passive levels run on the test pairs (both devices); the training grid of ``constant``
 LEVELS_2D = (0.025, 0.05, 0.075, 0.1, 0.15)
+#: the y device's levels of the ``constant`` training grid (with each of :data:`LEVELS_2D` in x): the
+#: best passive setting need not be the same in both directions (the headroom table found
+#: x 0.05, y 0.025 best on the training and the test pairs)
+LEVELS_Y_2D = (0.025, 0.05)
 #: the per-pair oracle's name (non-causal)
 ORACLE_2D = "oracle_constant (non-causal)"
 
@@ -65,7 +71,8 @@ def specs_2d() -> list[Spec2D]:
     """The controllers (module doc), in the table's order."""
     levels = [Spec2D(f"constant_{lv:g}", "passive", ConstantLevels, {"level": lv}) for lv in LEVELS_2D]
     return [
-        Spec2D("constant", "passive", ConstantLevels, {}, {"level": list(LEVELS_2D)}, {"level": [0.05, 0.1]}),
+        Spec2D("constant", "passive", ConstantLevels, {}, {"level": list(LEVELS_2D), "level_y": list(LEVELS_Y_2D)},
+               {"level": [0.05, 0.1], "level_y": [0.05]}),
         *levels,
         Spec2D("lyapunov", "semi-active", per_direction(LyapunovBangBang), {}, {"high": [0.05, 0.1]},
                {"high": [0.1]}),
@@ -134,16 +141,18 @@ def runs_2d(all_specs: list[Spec2D], tuned: dict) -> tuple[list[tuple[str, str, 
     """``[(name, group, factory, params)]`` of the test runs with their tuned parameters, and the
     best constant's name (the swept level equal to the tuned one, else ``constant_<level>``)."""
     runs, best = [], "isolated"
-    level = tuned.get("constant", {}).get("params", {}).get("level")
+    p = tuned.get("constant", {}).get("params", {})
+    level = p.get("level")
+    level_y = p.get("level_y", level)
     for sp in all_specs:
         if sp.name == "constant":
             continue
         runs.append((sp.name, sp.group, sp.factory, {**sp.params, **tuned.get(sp.name, {}).get("params", {})}))
-        if sp.factory is ConstantLevels and sp.params.get("level") == level:
+        if sp.factory is ConstantLevels and level is not None and sp.params.get("level") == level == level_y:
             best = sp.name
-    if level is not None and best == "isolated" and level != 0.0:
-        best = f"constant_{level:g}"
-        runs.insert(0, (best, "passive", ConstantLevels, {"level": level}))
+    if level is not None and best == "isolated" and (level, level_y) != (0.0, 0.0):
+        best = f"constant_{level:g}" if level == level_y else f"constant_{level:g}_{level_y:g}"
+        runs.insert(0, (best, "passive", ConstantLevels, {"level": level, "level_y": level_y}))
     return runs, best
 
 
