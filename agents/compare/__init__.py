@@ -3,6 +3,7 @@
     fpb-env compare --records --fema nearfield --out /tmp/compare
     fpb-env compare                     # short run on built-in synthetic motions (< 1 min)
     fpb-env compare --headroom --task fpb_env/FPBBridgeRecentre-v0 --out headroom.json  # agents.headroom
+    fpb-env compare --task fpb_env/FPBBridge2D-v0 --fema nearfield  # a task's comparison (agents.compare.task)
 
 Controllers: the conventional bridge (a simulated baseline, no device), the isolated and hinged
 bridges (device levels 0 and 1), a passive device at every constant level of
@@ -31,6 +32,9 @@ score <= the best classical semi-active controller's.
 Outputs in ``--out``: ``summary.md``, ``per_record.csv``, ``summary.csv``, ``results.json``,
 ``tuned.json`` (unless ``--tuned``), ``criteria.png``, ``history_<record>.png``; existing files
 are never overwritten without ``--overwrite``.
+
+``--task ID`` runs a task's comparison (:mod:`~agents.compare.task`; the bidirectional task's:
+:mod:`~agents.compare.main2d`, :mod:`~agents.compare.runs2d`).
 
 Modules: :mod:`~agents.compare.runs` (controllers, record sets, tuning, evaluation),
 :mod:`~agents.compare.goals`, :mod:`~agents.compare.report` (tables, CSV),

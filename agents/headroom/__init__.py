@@ -5,6 +5,7 @@ best passive setting, beside the training-tuned passive and the non-causal oracl
   after the strong shaking);
 * :mod:`~agents.headroom.grids` -- the passive and causal grids and the tasks' record sets;
 * :mod:`~agents.headroom.table` -- :func:`headroom`, the four rows with their intervals;
+* :mod:`~agents.headroom.twod` -- the same table on record pairs (the bidirectional task);
 * :mod:`~agents.headroom.cli` -- ``fpb-env compare --headroom --task ID``.
 """
 

@@ -156,20 +156,23 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
     (incidence 0 deg). ``fpb-env compare --task fpb_env/FPBBridge2D-v0 --fema nearfield`` runs its
     comparison (``agents.compare.main2d``): constant levels of both devices, the classical 1-D
     laws applied per direction (``agents.control2d.PerDirection``), the isolated, hinged and
-    conventional bridges, and the per-pair best level (non-causal). Measured (one seed, the
-    machine loaded):
+    conventional bridges, and the per-pair best level (non-causal). Measured (one seed, on a
+    loaded machine; ``agents.compare.main2d`` and ``--headroom``):
 
-    | controller | mean score [95 % interval] | paired difference to the training-tuned constant |
+    | controller | mean score [95 % interval] | paired difference to the best constant |
     | --- | --- | --- |
-    | isolated (both devices at 0) | 0.6667 | +0.0679 [+0.0341, +0.1037] |
-    | constant 0.025 (tuned on training) | 0.5988 [0.5629, 0.6325] | |
-    | constant 0.05 (the best level on the test pairs) | 0.5875 [0.5364, 0.6353] | -0.0113 [-0.0362, +0.0108] |
-    | intensity ratchet per direction | 0.5817 [0.5237, 0.6350] | -0.0171 [-0.0534, +0.0125] |
-    | Lyapunov bang-bang per direction | 0.6297 [0.5851, 0.6753] | +0.0309 [+0.0135, +0.0478] |
-    | per-pair best level (non-causal) | 0.5293 [0.4809, 0.5717] | -0.0695 [-0.1035, -0.0432] |
+    | isolated (both devices at 0) | 0.6667 | +0.0961 [+0.0498, +0.1444] |
+    | constant x 0.05, y 0.025 (tuned on training) | 0.5706 [0.5223, 0.6169] | |
+    | constant 0.05 in both directions | 0.5875 [0.5364, 0.6353] | +0.0169 [+0.0079, +0.0262] |
+    | intensity ratchet per direction | 0.5817 [0.5237, 0.6350] | +0.0111 [-0.0111, +0.0290] |
+    | Lyapunov bang-bang per direction | 0.6297 [0.5851, 0.6753] | +0.0591 [+0.0417, +0.0762] |
+    | per-pair best level (non-causal) | 0.5253 [0.4759, 0.5681] | -0.0453 [-0.0680, -0.0267] |
 
-    No causal law beats the tuned constant with an interval below 0 (the headroom grids of
-    ``agents.headroom`` are the 1-D envs'; ``--headroom`` refuses this task).
+    Headroom (``fpb-env compare --headroom --task fpb_env/FPBBridge2D-v0``,
+    ``agents.headroom.twod``: 8 passive settings, 7 per-direction causal laws): the training-tuned
+    passive is also the passive ceiling (x 0.05, y 0.025: 0.5706 [0.5223, 0.6169]); the causal
+    ceiling is the intensity ratchet, 0.5817 [0.5237, 0.6350]; the oracle 0.5253. Causal ceiling
+    minus passive ceiling: +0.0111 [-0.0111, +0.0290]: no measured causal room with these laws.
 
     ## Version History
 
