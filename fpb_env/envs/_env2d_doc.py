@@ -145,6 +145,35 @@ ENV2D_DOC = r"""Semi-active control of the paper's bridge shaken in both horizon
     different dt or length are refused), or a list of these. Records with a vertical component
     are refused (the bearings' normal loads are constant in the envs).
 
+    ## Task
+
+    ``fpb_env/FPBBridge2D-v0`` is the bidirectional task of the control suite
+    (``fpb_env.benchmark.tasks``): its criterion is the env's (above: resultant peak pier shear
+    and bearing sliding over the isolated bridge's, the devices' resultant force over the
+    hinged bridge's), its float64 return minus that score (``tests/test_compare_2d.py``). Its
+    splits: tuning on 8 synthetic pairs (two independent Clough-Penzien components) and the 22
+    FEMA P695 far-field pairs, testing on the 28 near-field pairs, component a along the deck
+    (incidence 0 deg). ``fpb-env compare --task fpb_env/FPBBridge2D-v0 --fema nearfield`` runs its
+    comparison (``agents.compare.main2d``): constant levels of both devices, the classical 1-D
+    laws applied per direction (``agents.control2d.PerDirection``), the isolated, hinged and
+    conventional bridges, and the per-pair best level (non-causal). Measured (one seed, on a
+    loaded machine; ``agents.compare.main2d`` and ``--headroom``):
+
+    | controller | mean score [95 % interval] | paired difference to the best constant |
+    | --- | --- | --- |
+    | isolated (both devices at 0) | 0.6667 | +0.0961 [+0.0498, +0.1444] |
+    | constant x 0.05, y 0.025 (tuned on training) | 0.5706 [0.5223, 0.6169] | |
+    | constant 0.05 in both directions | 0.5875 [0.5364, 0.6353] | +0.0169 [+0.0079, +0.0262] |
+    | intensity ratchet per direction | 0.5817 [0.5237, 0.6350] | +0.0111 [-0.0111, +0.0290] |
+    | Lyapunov bang-bang per direction | 0.6297 [0.5851, 0.6753] | +0.0591 [+0.0417, +0.0762] |
+    | per-pair best level (non-causal) | 0.5253 [0.4759, 0.5681] | -0.0453 [-0.0680, -0.0267] |
+
+    Headroom (``fpb-env compare --headroom --task fpb_env/FPBBridge2D-v0``,
+    ``agents.headroom.twod``: 8 passive settings, 7 per-direction causal laws): the training-tuned
+    passive is also the passive ceiling (x 0.05, y 0.025: 0.5706 [0.5223, 0.6169]); the causal
+    ceiling is the intensity ratchet, 0.5817 [0.5237, 0.6350]; the oracle 0.5253. Causal ceiling
+    minus passive ceiling: +0.0111 [-0.0111, +0.0290]: no measured causal room with these laws.
+
     ## Version History
 
     * v0 (issue 21): initial release: the two abutment devices (and an isotropic friction
