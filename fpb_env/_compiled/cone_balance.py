@@ -151,8 +151,9 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
             elif j > i:
                 a = np.sqrt(f[i] * f[i] + f[j] * f[j])  # the previous direction (or the stuck force's)
                 if a > 0.0:
-                    f[i] *= cap[i] / a
-                    f[j] *= cap[i] / a
+                    g = cap[i] / a  # once: the stores to f could alias cap for the compiler
+                    f[i] *= g
+                    f[j] *= g
                 else:
                     f[i] = cap[i]
                     f[j] = 0.0
@@ -195,16 +196,19 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
             if res <= tol:
                 ok[0] = 1
                 break
+            for a in range(n_l):  # the unit tangents, once (rhs and y are free during the iteration)
+                i = pl[a]
+                rhs[a] = -f[partner[i]] / cap[i]
+                y[a] = f[i] / cap[i]
             for a in range(n_l):
                 i = pl[a]
-                ti, tj = -f[partner[i]] / cap[i], f[i] / cap[i]
+                j = partner[i]
+                ti, tj = rhs[a], y[a]
                 for b in range(n_l):
                     k = pl[b]
                     l = partner[k]
-                    tk, tl = -f[l] / cap[k], f[k] / cap[k]
-                    j = partner[i]
+                    tk, tl = rhs[b], y[b]
                     J[a, b] = cap[k] * (ti * (Sc[i, k] * tk + Sc[i, l] * tl) + tj * (Sc[j, k] * tk + Sc[j, l] * tl))
-                j = partner[i]
                 J[a, a] += max(-(f[i] * v[i] + f[j] * v[j]) / cap[i], 0.0)
             _dense_solve(J, n_l, r, x)
             solves += 1
@@ -227,9 +231,9 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
         for a in range(n_l):  # back onto the circles exactly (the rotations leave round-off)
             i = pl[a]
             j = partner[i]
-            s = np.sqrt(f[i] * f[i] + f[j] * f[j])
-            f[i] *= cap[i] / s
-            f[j] *= cap[i] / s
+            g = cap[i] / np.sqrt(f[i] * f[i] + f[j] * f[j])
+            f[i] *= g
+            f[j] *= g
         # 4. the stuck forces and the sliding velocities
         for a in range(m):
             i = piv[a]
