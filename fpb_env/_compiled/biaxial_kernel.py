@@ -154,11 +154,9 @@ def _predict(mdl, z, fcol, wx0, wy0, wx, wy, zhat):  # pragma: no cover
             zhat[i] = s
     for i in range(N):
         zhat[i] += E0x[i] * wx0 + E1x[i] * wx + E0y[i] * wy0 + E1y[i] * wy
-    # B0 is stored transposed: contiguous inner loops. A zero force (the transverse elements under
-    # a longitudinal record) skips its row: adding its exact zeros leaves zhat as it is
-    for j in range(fcol.size):
+    for j in range(fcol.size):  # B0 is stored transposed: contiguous inner loops
         fj = fcol[j]
-        for i in range(N if fj != 0.0 else 0):
+        for i in range(N):
             zhat[i] += B0[j, i] * fj
 
 
@@ -183,7 +181,7 @@ def _update(mdl, zhat, fcol, z):  # pragma: no cover
         z[i] = zhat[i]
     for j in range(fcol.size):
         fj = fcol[j]
-        for i in range(N if fj != 0.0 else 0):  # a zero force adds nothing (as _predict)
+        for i in range(N):
             z[i] += B1[j, i] * fj
 
 
