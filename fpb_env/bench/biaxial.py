@@ -15,7 +15,8 @@ Batch: bridge-steps per second of ``BatchStepper2D`` against ``fpb_env.sim.batch
 for N bridges (the record at 30 deg, scaled 0.5-1.5x with a random offset per bridge, as section
 1b), at one thread and at numba's default thread count; ``ratio`` at the same thread count.
 
-Units: SI (accelerations m/s^2, times s). Wall-clock timings are best of ``repeat``.
+Units: SI (accelerations m/s^2, times s). Wall-clock timings are best of ``repeat``, the 2-D and
+the 1-D run timed in turn (one call each per round).
 """
 
 from __future__ import annotations
@@ -94,6 +95,16 @@ def _solver_work(S: np.ndarray, iters: np.ndarray) -> tuple[float, float, float]
     return float(iters.mean()), float(fast.mean()), float(slow.mean()) if slow.size else 0.0
 
 
+def _alternated(run2, run1, repeat: int) -> tuple[float, float]:
+    """Best wall times [s] of ``run2`` and ``run1``, timed in turn (one call each per round, ``repeat``
+    rounds): a load that comes and goes on a shared machine then hits both, and the ratio holds."""
+    t2 = t1 = math.inf
+    for _ in range(max(1, repeat)):
+        t2 = min(t2, best_of(run2, 1))
+        t1 = min(t1, best_of(run1, 1))
+    return t2, t1
+
+
 def bench_single_2d(gm: GroundMotion, pair: _Pair | None, dt: float, repeat: int) -> list[dict]:
     """Steps per second of ``Stepper2D.advance`` and of the 1-D ``Stepper.advance`` on the same
     longitudinal bridge and record, for each configuration and case; and the solver's work."""
@@ -120,7 +131,7 @@ def bench_single_2d(gm: GroundMotion, pair: _Pair | None, dt: float, repeat: int
                 st.advance(ag, cap)
 
             run2(), run1()  # compile / warm up
-            t2, t1 = best_of(run2, repeat), best_of(run1, repeat)
+            t2, t1 = _alternated(run2, run1, repeat)
             it2, fast2, slow2 = _solver_work(s2.S[:n], s2.iters[:n])
             it1, fast1, _ = _solver_work(s1.S[:n], s1.iters[:n])
             r = {"configuration": config, "case": case, "steps": n, "n_dof": s2.layout.n,
@@ -146,8 +157,8 @@ def bench_simulate_2d(gm: GroundMotion, pair: _Pair | None, dt: float, repeat: i
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 simulate_2d(spec, motion, dt, incidence_deg=theta), simulate(spec.longitudinal, g1, dt)  # warm up
-                t2 = best_of(lambda s=spec, m=motion, th=theta: simulate_2d(s, m, dt, incidence_deg=th), repeat)
-                t1 = best_of(lambda s=spec.longitudinal, g=g1: simulate(s, g, dt), repeat)
+                t2, t1 = _alternated(lambda s=spec, m=motion, th=theta: simulate_2d(s, m, dt, incidence_deg=th),
+                                     lambda s=spec.longitudinal, g=g1: simulate(s, g, dt), repeat)  # fmt: skip
             r = {"configuration": config, "case": case, "steps": ag2.shape[0], "simulate_2d_s": t2,
                  "simulate_s": t1, "ratio": t1 / t2}  # fmt: skip
             rows.append(r)
@@ -196,8 +207,7 @@ def bench_batch_2d(gm: GroundMotion, dt: float, sizes, target: float, repeat: in
             numba.set_num_threads(threads)
             try:
                 run(bs2, b2[:1], c2), run(bs1, b1[:1], c1)  # compile / warm up
-                t2 = best_of(functools.partial(run, bs2, b2, c2), repeat)
-                t1 = best_of(functools.partial(run, bs1, b1, c1), repeat)
+                t2, t1 = _alternated(functools.partial(run, bs2, b2, c2), functools.partial(run, bs1, b1, c1), repeat)
             finally:
                 numba.set_num_threads(threads_default)
             r = {"N": N, "threads": threads, "m": m, "steps_per_bridge": steps, "time_2d_s": t2, "time_1d_s": t1,
