@@ -151,9 +151,8 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
             elif j > i:
                 a = np.sqrt(f[i] * f[i] + f[j] * f[j])  # the previous direction (or the stuck force's)
                 if a > 0.0:
-                    g = cap[i] / a  # once: the stores to f could alias cap for the compiler
-                    f[i] *= g
-                    f[j] *= g
+                    f[i] *= cap[i] / a
+                    f[j] *= cap[i] / a
                 else:
                     f[i] = cap[i]
                     f[j] = 0.0
@@ -196,19 +195,16 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
             if res <= tol:
                 ok[0] = 1
                 break
-            for a in range(n_l):  # the unit tangents, once (rhs and y are free during the iteration)
-                i = pl[a]
-                rhs[a] = -f[partner[i]] / cap[i]
-                y[a] = f[i] / cap[i]
             for a in range(n_l):
                 i = pl[a]
-                j = partner[i]
-                ti, tj = rhs[a], y[a]
+                ti, tj = -f[partner[i]] / cap[i], f[i] / cap[i]
                 for b in range(n_l):
                     k = pl[b]
                     l = partner[k]
-                    tk, tl = rhs[b], y[b]
+                    tk, tl = -f[l] / cap[k], f[k] / cap[k]
+                    j = partner[i]
                     J[a, b] = cap[k] * (ti * (Sc[i, k] * tk + Sc[i, l] * tl) + tj * (Sc[j, k] * tk + Sc[j, l] * tl))
+                j = partner[i]
                 J[a, a] += max(-(f[i] * v[i] + f[j] * v[j]) / cap[i], 0.0)
             _dense_solve(J, n_l, r, x)
             solves += 1
@@ -231,9 +227,9 @@ def solve_cone(vhat, D, cap, partner, status, f, v, lam, mask, cmask, cm, lu, pi
         for a in range(n_l):  # back onto the circles exactly (the rotations leave round-off)
             i = pl[a]
             j = partner[i]
-            g = cap[i] / np.sqrt(f[i] * f[i] + f[j] * f[j])
-            f[i] *= g
-            f[j] *= g
+            s = np.sqrt(f[i] * f[i] + f[j] * f[j])
+            f[i] *= cap[i] / s
+            f[j] *= cap[i] / s
         # 4. the stuck forces and the sliding velocities
         for a in range(m):
             i = piv[a]
