@@ -118,6 +118,11 @@ def test_heldout_table(setup):
     (["search", "--task", RECENTRE_ENV, "--seeds", "1", "1"], "distinct"),
     (["search", "--task", RECENTRE_ENV, "--sigma0", "0"], "sigma0"),
     (["evaluate", "--task", RECENTRE_ENV, "--folder", "/nonexistent"], "run search first"),
+    (["search", "--task", RECENTRE_ENV, "--shear-limit", "1.05"], "go together"),
+    (["search", "--task", RECENTRE_ENV, "--shear-weight", "2"], "go together"),
+    (["search", "--task", RECENTRE_ENV, "--shear-limit", "0", "--shear-weight", "2"], "--shear-limit must"),
+    (["search", "--task", RECENTRE_ENV, "--shear-limit", "1.05", "--shear-weight", "nan"], "--shear-weight must"),
+    (["evaluate", "--task", RECENTRE_ENV, "--prefix", "a/b"], "--prefix"),
 ])
 def test_cli_refuses_before_any_work(argv, match, capsys):
     assert learn_main(argv) == 2
@@ -161,3 +166,56 @@ def test_cli_evaluate_refuses_an_existing_out(tmp_path, capsys):
     argv = ["evaluate", "--task", RECENTRE_ENV, "--seeds", "0", "--folder", str(tmp_path), "--out", str(out)]
     assert learn_main(argv) == 2
     assert "use --overwrite" in capsys.readouterr().err
+
+
+def test_shear_penalty_term():
+    from agents.learn.search import shear_penalty
+
+    assert shear_penalty(np.array([0.9, 1.05, 1.10, 1.30]), 1.05, 2.0) == pytest.approx(2.0 * (0.05 + 0.25) / 4)
+    assert shear_penalty(np.array([0.5, 1.0]), 1.05, 10.0) == 0.0  # under the line: no penalty
+
+
+def test_safe_search_penalises_shear_and_selects_on_it(setup, tmp_path):
+    from agents.learn.search import shear_penalty
+    from fpb_env.benchmark.criterion import inverse
+
+    recs, refs, runner = setup
+    train, val = recs[:2], recs[2:]
+    eps = run_batch(ConstantFriction, recs, params={"level": 0.4}, runner=runner)
+    j1 = {e.record: e.measures["J1"] * inverse(refs[e.record]["isolated"]["J1"]) for e in eps}
+    limit = 0.5 * min(j1.values())  # a line every short record crosses, so the term is not vacuous
+    kw = {"passive": 0.4, "seed": 1, "runner": runner, "popsize": 3, "sigma0": 0.3, "log": lambda s: None}
+    st = run_search(TASK, train, val, refs, generations=1, folder=tmp_path / "s", shear_limit=limit,
+                    shear_weight=2.0, **kw)  # fmt: skip
+    c0 = st["curve"][0]
+    want_tr = shear_penalty(np.array([j1[g.name] for g in train]), limit, 2.0)
+    want_va = shear_penalty(np.array([j1[g.name] for g in val]), limit, 2.0)
+    assert want_tr > 0 and c0["train_penalty"] == pytest.approx(want_tr, abs=1e-12)
+    assert c0["val_penalty"] == pytest.approx(want_va, abs=1e-12)
+    assert c0["train_best"] == pytest.approx(c0["train_mean"] + want_tr, abs=1e-12)  # the objective holds the term
+    objs = [e["val_objective"] for e in st["curve"]]
+    assert st["best"]["val"] == min(objs) and st["best"]["generation"] == objs.index(min(objs))
+    assert st["best"]["val"] == pytest.approx(st["best"]["val_score"] + st["best"]["val_penalty"])
+    # a checkpoint of one weight never resumes under another, nor as the plain search
+    for other in ({"shear_limit": limit, "shear_weight": 3.0}, {}):
+        with pytest.raises(ValueError, match="other"):
+            run_search(TASK, train, val, refs, generations=1, folder=tmp_path / "s", **other, **kw)
+    with pytest.raises(ValueError, match="shear_weight needs a shear_limit"):
+        run_search(TASK, train, val, refs, generations=1, folder=tmp_path / "t", shear_weight=1.0, **kw)
+    with pytest.raises(ValueError, match="shear_weight must be positive"):
+        run_search(TASK, train, val, refs, generations=1, folder=tmp_path / "t", shear_limit=1.05, **kw)
+
+
+def test_shipped_safe_configs_select_on_penalised_validation():
+    """The safety-aware models' selection is the lowest penalised validation score (never test)."""
+    from pathlib import Path
+
+    cfgs = sorted(Path(__file__).resolve().parents[1].glob("models/cmaes-safe_*/config.json"))
+    if not cfgs:
+        pytest.skip("no safety-aware cmaes models shipped")
+    for p in cfgs:
+        cfg = json.loads(p.read_text())
+        assert cfg["shear_limit"] > 0 and cfg["shear_weight"] > 0
+        objs = [e["val_mean"] + e["val_penalty"] for e in cfg["curve"]]
+        assert cfg["selected"]["val"] == pytest.approx(min(objs), abs=1e-12)
+        assert cfg["selected"]["generation"] == objs.index(min(objs))

@@ -8,7 +8,12 @@ checkpoint; ``config.json``, the command, the settings, the selected weights and
 curve). Re-running the same command resumes every seed from its checkpoint; a larger
 ``--generations`` goes on from there.
 
-``evaluate --task ID --seeds ... [--folder models] [--out FILE.json [--overwrite]]`` scores the selected
+``search ... --shear-limit 1.05 --shear-weight W --prefix cmaes-safe``: the safety-aware search
+(:mod:`agents.learn.search`: the mean training score plus ``W * mean(max(J1 / J1_iso - 1.05,
+0))``, the selection on the same penalised validation score), in
+``FOLDER/cmaes-safe_<env>_seed<k>/``. Without ``--shear-limit`` the search is the plain one.
+
+``evaluate --task ID --seeds ... [--folder models] [--prefix P] [--out FILE.json [--overwrite]]`` scores the selected
 models on the task's test records (:mod:`agents.learn.heldout`).
 
 Records: training = the task's synthetic training motions and the FEMA P695 far-field
@@ -40,9 +45,9 @@ def _fail(msg: str) -> int:
     return 2
 
 
-def run_dir(folder: str | Path, env_id: str, seed: int) -> Path:
-    """``folder/cmaes_<env name>_seed<k>``."""
-    return Path(folder) / f"{PREFIX}_{env_id.split('/')[-1]}_seed{seed}"
+def run_dir(folder: str | Path, env_id: str, seed: int, prefix: str = PREFIX) -> Path:
+    """``folder/<prefix>_<env name>_seed<k>`` (prefix ``cmaes`` by default)."""
+    return Path(folder) / f"{prefix}_{env_id.split('/')[-1]}_seed{seed}"
 
 
 def splits(tk) -> tuple[list, list, list]:
@@ -83,10 +88,14 @@ def _parser() -> argparse.ArgumentParser:
         s.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
         s.add_argument("--folder", default="models", help="parent of the run folders")
         s.add_argument("--cache", default="results/cache", help="folder of cached references")
+        s.add_argument("--prefix", default=PREFIX, help="run folders' name prefix (<prefix>_<env>_seed<k>)")
     s = sub.choices["search"]
     s.add_argument("--generations", type=int, default=60)
     s.add_argument("--popsize", type=int, default=10)
     s.add_argument("--sigma0", type=float, default=0.2)
+    s.add_argument("--shear-limit", type=float, default=None,
+                   help="safety-aware search: penalise J1/J1_iso above this (e.g. 1.05); off by default")
+    s.add_argument("--shear-weight", type=float, default=None, help="the penalty's weight W (with --shear-limit)")
     e = sub.choices["evaluate"]
     e.add_argument("--out", default=None, help="write the result as JSON here")
     e.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
@@ -106,7 +115,16 @@ def main(argv: list[str] | None = None) -> int:
                      f"got {args.task!r}")
     if any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _fail(f"--seeds must be distinct non-negative integers, got {args.seeds}")
+    if not args.prefix or any(c in args.prefix for c in "/\\") or args.prefix != args.prefix.strip():
+        return _fail(f"--prefix must be a non-empty folder-name prefix without slashes, got {args.prefix!r}")
     if args.cmd == "search":
+        lim, w = args.shear_limit, args.shear_weight
+        if lim is not None and not (np.isfinite(lim) and lim > 0):
+            return _fail(f"--shear-limit must be a positive number (J1/J1_iso), got {lim}")
+        if (lim is None) != (w is None):
+            return _fail(f"--shear-limit and --shear-weight go together, got --shear-limit {lim} --shear-weight {w}")
+        if w is not None and not (np.isfinite(w) and w > 0):
+            return _fail(f"--shear-weight must be a positive number, got {w}")
         if args.generations < 0:
             return _fail(f"--generations must be >= 0, got {args.generations}")
         if args.popsize < 2:
@@ -116,8 +134,8 @@ def main(argv: list[str] | None = None) -> int:
     else:
         if not 1 <= args.bootstrap <= 100_000:
             return _fail(f"--bootstrap must be in [1, 100000], got {args.bootstrap}")
-        missing = [str(run_dir(args.folder, tk.env_id, s)) for s in args.seeds
-                   if not (run_dir(args.folder, tk.env_id, s) / "config.json").is_file()]  # fmt: skip
+        missing = [str(run_dir(args.folder, tk.env_id, s, args.prefix)) for s in args.seeds
+                   if not (run_dir(args.folder, tk.env_id, s, args.prefix) / "config.json").is_file()]  # fmt: skip
         if missing:
             return _fail(f"no config.json in {missing}: run search first")
         if args.out is not None and not args.out.endswith(".json"):
@@ -146,16 +164,21 @@ def _search(tk, args) -> int:
     command = ["python", "-m", "agents.learn", "search", "--task", tk.env_id, "--seeds", *map(str, args.seeds),
                "--generations", str(args.generations), "--popsize", str(args.popsize), "--sigma0", str(args.sigma0),
                "--folder", str(args.folder)]  # fmt: skip
+    safe = {} if args.shear_limit is None else {"shear_limit": args.shear_limit, "shear_weight": args.shear_weight}
+    if safe:
+        command += ["--shear-limit", str(args.shear_limit), "--shear-weight", str(args.shear_weight)]
+    if args.prefix != PREFIX:
+        command += ["--prefix", args.prefix]
     for seed in args.seeds:
-        d = run_dir(args.folder, tk.env_id, seed)
+        d = run_dir(args.folder, tk.env_id, seed, args.prefix)
         t0 = time.perf_counter()
         st = run_search(tk, train, val, refs, passive=passive, seed=seed, generations=args.generations, folder=d,
-                        runner=runner, sigma0=args.sigma0, popsize=args.popsize)
+                        runner=runner, sigma0=args.sigma0, popsize=args.popsize, **safe)
         cfg = {"command": command, "algo": "cmaes", "task": tk.env_id, "seed": seed, "passive_level": passive,
                "passive_grid_train": grid, "features": list(FEATURES), "law": "agents.learn.law.ResidualFrictionLaw",
                "popsize": args.popsize, "sigma0": args.sigma0, "generations": len(st["curve"]) - 1,
                "n_train": len(train), "n_val": len(val), "selected": st["best"], "curve": st["curve"],
-               "seconds_last_call": time.perf_counter() - t0}  # fmt: skip
+               "seconds_last_call": time.perf_counter() - t0, **safe}  # fmt: skip
         (d / "config.json").write_text(json.dumps(cfg, indent=1))
         print(f"seed {seed}: selected generation {st['best']['generation']}, validation {st['best']['val']:.4f} "
               f"(passive {st['curve'][0]['val_mean']:.4f}); wrote {d / 'config.json'}")
@@ -165,7 +188,7 @@ def _search(tk, args) -> int:
 def _evaluate(tk, args) -> int:
     from .heldout import heldout, heldout_text
 
-    cfgs = {f"seed{s}": json.loads((run_dir(args.folder, tk.env_id, s) / "config.json").read_text())
+    cfgs = {f"seed{s}": json.loads((run_dir(args.folder, tk.env_id, s, args.prefix) / "config.json").read_text())
             for s in args.seeds}
     levels = {c["passive_level"] for c in cfgs.values()}
     if len(levels) != 1:

@@ -8,6 +8,13 @@ its episode's payload). Every candidate runs on the same deterministic episodes 
 numbers), so the ranking's noise is the records', not the draws'. CMA-ES minimises the mean
 training score of the task (:mod:`fpb_env.benchmark.tasks`).
 
+Safety-aware search (off by default): with ``shear_limit`` and ``shear_weight`` W, CMA-ES
+minimises instead the mean training score plus the pier-shear penalty of
+:func:`shear_penalty`, ``W * mean(max(J1 / J1_iso - limit, 0))`` over the training records
+(issue 22's safety line: the peak pier shear at most ``limit`` x the isolated bridge's), and the
+model is the mean with the lowest **penalised** validation score (the validation score and the
+validation penalty are both kept in the curve).
+
 Selection: generation 0 is the passive itself (``theta = 0``, scored on training and
 validation); after each generation the distribution's mean is scored on validation, and the
 model is the lowest validation score seen (the passive unless a mean beats it). The test
@@ -33,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from fpb_env.benchmark.batch import BatchRunner, EpisodeSpec
+from fpb_env.benchmark.criterion import inverse
 from fpb_env.benchmark.tasks import Task
 from fpb_env.model import _validate as check
 
@@ -67,11 +75,27 @@ def new_strategy(n: int, seed: int, sigma0: float, popsize: int | None) -> Any:
     return cma.CMAEvolutionStrategy(np.zeros(n), float(sigma0), opts)
 
 
+def shear_penalty(j1_iso: np.ndarray, limit: float, weight: float) -> float:
+    """The pier-shear penalty ``weight * mean(max(j1_iso - limit, 0))`` [-].
+
+    Parameters
+    ----------
+    j1_iso : array
+        Per record, the peak pier shear over the isolated bridge's, ``J1 / J1_iso`` [-].
+    limit : float
+        The safety line on ``J1 / J1_iso`` [-] (issue 22: 1.05).
+    weight : float
+        The penalty's weight W [-].
+    """
+    return float(weight) * float(np.mean(np.maximum(np.asarray(j1_iso, dtype=float) - float(limit), 0.0)))
+
+
 def evaluate(runner: BatchRunner, law: ResidualFrictionLaw, task: Task, refs: dict,
-             jobs: Sequence[tuple[np.ndarray, Sequence]]) -> list[np.ndarray]:  # fmt: skip
+             jobs: Sequence[tuple[np.ndarray, Sequence]], *, with_j1: bool = False) -> list:  # fmt: skip
     """The task's per-record scores of each ``(theta, records)`` job, all in one batched call.
 
-    Returns one array per job, in its records' order.
+    Returns one array per job, in its records' order; with ``with_j1``, one ``(scores,
+    J1 / J1_iso)`` pair of arrays per job instead.
     """
     specs, where = [], []
     for j, (theta, records) in enumerate(jobs):
@@ -79,12 +103,14 @@ def evaluate(runner: BatchRunner, law: ResidualFrictionLaw, task: Task, refs: di
             specs.append(EpisodeSpec(gm, 0, None, np.asarray(theta, dtype=float)))
             where.append((j, i))
     out = [np.full(len(recs), np.nan) for _, recs in jobs]
+    j1 = [np.full(len(recs), np.nan) for _, recs in jobs]
     for (j, i), ep in zip(where, runner.run(law, specs), strict=True):
         out[j][i] = float(task.score(ep.measures, refs[ep.record]))
+        j1[j][i] = float(ep.measures["J1"]) * inverse(refs[ep.record]["isolated"]["J1"])
     bad = [j for j, o in enumerate(out) if not np.all(np.isfinite(o))]
     if bad:
         raise RuntimeError(f"non-finite scores in jobs {bad}")
-    return out
+    return [*zip(out, j1, strict=True)] if with_j1 else out
 
 
 def _dump(path: Path, state: dict) -> None:
@@ -108,7 +134,8 @@ def load_state(folder: str | Path) -> dict | None:
 
 def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passive: float, seed: int,
                generations: int, folder: str | Path, runner: BatchRunner, sigma0: float = 0.2,
-               popsize: int | None = None, log: Callable[[str], None] = print) -> dict:  # fmt: skip
+               popsize: int | None = None, shear_limit: float | None = None, shear_weight: float = 0.0,
+               log: Callable[[str], None] = print) -> dict:  # fmt: skip
     """Run (or resume) a CMA-ES search to ``generations`` generations (module doc).
 
     Parameters
@@ -133,6 +160,11 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
         The initial step size of the weights.
     popsize : int, optional
         lambda (pycma's default ``4 + floor(3 ln 7)`` = 9 otherwise).
+    shear_limit : float, optional
+        The safety line on ``J1 / J1_iso`` [-] (e.g. 1.05); with it, the safety-aware search
+        (module doc). None (the default): the plain search.
+    shear_weight : float
+        The penalty's weight W [-] (positive with ``shear_limit``; 0 without).
     log : callable
         Progress lines.
 
@@ -142,54 +174,81 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
         The state: ``curve`` (one entry per generation: ``generation``, ``evaluations``,
         ``train_best``, ``train_median`` (population), ``train_mean`` and ``val_mean`` (the
         distribution's mean), ``sigma``), ``best`` (``generation``, ``theta``, ``val``,
-        ``train``), ``passive``, ``seed``, ``es`` (pycma's strategy).
+        ``train``), ``passive``, ``seed``, ``es`` (pycma's strategy). The safety-aware search adds
+        to each curve entry ``train_penalty`` and ``val_penalty`` (the mean's) and
+        ``val_objective`` (``val_mean + val_penalty``, what selection minimises; ``best["val"]``
+        is it, ``best["val_score"]`` and ``best["val_penalty"]`` its parts).
     """
     check.number("passive", passive, low=0.0, high=1.0)
     check.positive("sigma0", sigma0)
     if isinstance(generations, bool) or not isinstance(generations, int) or generations < 0:
         raise ValueError(f"generations must be a non-negative integer, got {generations!r}")
+    safe = shear_limit is not None
+    if safe:
+        check.positive("shear_limit", shear_limit)
+        check.positive("shear_weight", shear_weight)
+    elif shear_weight != 0.0:
+        raise ValueError(f"shear_weight needs a shear_limit, got shear_weight={shear_weight!r} and no limit")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     law = ResidualFrictionLaw(runner.env.single_env, passive=passive)
+    setup = {"task": task.env_id, "passive": float(passive), "seed": int(seed), "sigma0": float(sigma0),
+             "train": [g.name for g in train], "val": [g.name for g in val]}  # fmt: skip
+    if safe:  # only then: the plain search's checkpoints keep their setup and resume as before
+        setup |= {"shear_limit": float(shear_limit), "shear_weight": float(shear_weight)}
+
+    def pen(j1: np.ndarray) -> float:
+        return shear_penalty(j1, shear_limit, shear_weight) if safe else 0.0
+
     state = load_state(folder)
     if state is not None:
-        same = {"task": task.env_id, "passive": float(passive), "seed": int(seed), "sigma0": float(sigma0),
-                "train": [g.name for g in train], "val": [g.name for g in val]}  # fmt: skip
-        diff = [k for k, v in same.items() if state["setup"][k] != v]
+        diff = [k for k in {**setup, **state["setup"]} if state["setup"].get(k) != setup.get(k)]
         if diff:
             raise ValueError(f"{folder / STATE} was made with other {diff}: use a new folder")
         log(f"resuming {folder} at generation {len(state['curve']) - 1}")
     else:
         zero = np.zeros(len(FEATURES))
-        tr, va = evaluate(runner, law, task, refs, [(zero, train), (zero, val)])
+        (tr, tr_j1), (va, va_j1) = evaluate(runner, law, task, refs, [(zero, train), (zero, val)], with_j1=True)
+        c0 = {"generation": 0, "evaluations": 0, "train_best": float(tr.mean() + pen(tr_j1)),
+              "train_median": float(tr.mean() + pen(tr_j1)), "train_mean": float(tr.mean()),
+              "val_mean": float(va.mean()), "sigma": float(sigma0)}
+        best = {"generation": 0, "theta": zero.tolist(), "val": float(va.mean()), "train": float(tr.mean())}
+        if safe:
+            c0 |= {"train_penalty": pen(tr_j1), "val_penalty": pen(va_j1), "val_objective": va.mean() + pen(va_j1)}
+            best |= {"val": c0["val_objective"], "val_score": float(va.mean()), "val_penalty": pen(va_j1)}
         state = {"version": STATE_VERSION, "es": new_strategy(len(FEATURES), seed, sigma0, popsize),
-                 "setup": {"task": task.env_id, "passive": float(passive), "seed": int(seed), "sigma0": float(sigma0),
-                           "train": [g.name for g in train], "val": [g.name for g in val]},
-                 "curve": [{"generation": 0, "evaluations": 0, "train_best": float(tr.mean()),
-                            "train_median": float(tr.mean()), "train_mean": float(tr.mean()),
-                            "val_mean": float(va.mean()), "sigma": float(sigma0)}],
-                 "best": {"generation": 0, "theta": zero.tolist(), "val": float(va.mean()), "train": float(tr.mean())}}
+                 "setup": setup, "curve": [c0], "best": best}
         _dump(folder / STATE, state)
-        log(f"generation 0 (the passive {passive}): train {tr.mean():.4f}, validation {va.mean():.4f}")
+        log(f"generation 0 (the passive {passive}): train {tr.mean():.4f}, validation {va.mean():.4f}"
+            + (f", validation shear penalty {pen(va_j1):.4f}" if safe else ""))
     es = state["es"]
     while len(state["curve"]) <= generations:
         X = np.array(es.ask(), dtype=float)
         mean = np.asarray(es.mean, dtype=float).copy()
-        res = evaluate(runner, law, task, refs, [*((x, train) for x in X), (mean, train), (mean, val)])
-        f = np.array([r.mean() for r in res[: len(X)]])
+        res = evaluate(runner, law, task, refs, [*((x, train) for x in X), (mean, train), (mean, val)], with_j1=True)
+        # the objective: the mean training score (plus the shear penalty in the safety-aware search)
+        f = np.array([sc.mean() + pen(j1) for sc, j1 in res[: len(X)]])
         es.tell(list(X), f.tolist())
         g = len(state["curve"])
+        (tr, tr_j1), (va, va_j1) = res[-2], res[-1]
         entry = {"generation": g, "evaluations": int(es.countevals), "train_best": float(f.min()),
-                 "train_median": float(np.median(f)), "train_mean": float(res[-2].mean()),
-                 "val_mean": float(res[-1].mean()), "sigma": float(es.sigma), "mean_theta": mean.tolist()}
+                 "train_median": float(np.median(f)), "train_mean": float(tr.mean()),
+                 "val_mean": float(va.mean()), "sigma": float(es.sigma), "mean_theta": mean.tolist()}
+        if safe:
+            entry |= {"train_penalty": pen(tr_j1), "val_penalty": pen(va_j1),
+                      "val_objective": float(va.mean() + pen(va_j1))}
         state["curve"].append(entry)
         # the mean scored is the one the population was drawn around (before this tell)
-        if entry["val_mean"] < state["best"]["val"]:
-            state["best"] = {"generation": g, "theta": mean.tolist(), "val": entry["val_mean"],
-                             "train": entry["train_mean"]}
+        key = "val_objective" if safe else "val_mean"
+        if entry[key] < state["best"]["val"]:
+            state["best"] = {"generation": g, "theta": mean.tolist(), "val": entry[key], "train": entry["train_mean"]}
+            if safe:
+                state["best"] |= {"val_score": entry["val_mean"], "val_penalty": entry["val_penalty"]}
         _dump(folder / STATE, state)
         log(f"generation {g}: population best {f.min():.4f}, mean: train {entry['train_mean']:.4f}, "
-            f"validation {entry['val_mean']:.4f}, sigma {es.sigma:.3f}; best validation so far "
+            f"validation {entry['val_mean']:.4f}"
+            + (f" (shear penalty {entry['val_penalty']:.4f})" if safe else "")
+            + f", sigma {es.sigma:.3f}; best validation so far "
             f"{state['best']['val']:.4f} (generation {state['best']['generation']})")
         if not math.isfinite(es.sigma):
             raise RuntimeError("CMA-ES step size is not finite")
