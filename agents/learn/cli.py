@@ -180,8 +180,11 @@ def _search(tk, args) -> int:
                "n_train": len(train), "n_val": len(val), "selected": st["best"], "curve": st["curve"],
                "seconds_last_call": time.perf_counter() - t0, **safe}  # fmt: skip
         (d / "config.json").write_text(json.dumps(cfg, indent=1))
-        print(f"seed {seed}: selected generation {st['best']['generation']}, validation {st['best']['val']:.4f} "
-              f"(passive {st['curve'][0]['val_mean']:.4f}); wrote {d / 'config.json'}")
+        b, c0 = st["best"], st["curve"][0]
+        msg = (f"validation {b['val_score']:.4f} + shear penalty {b['val_penalty']:.4f} (passive "
+               f"{c0['val_mean']:.4f} + {c0['val_penalty']:.4f})" if safe else
+               f"validation {b['val']:.4f} (passive {c0['val_mean']:.4f})")  # fmt: skip
+        print(f"seed {seed}: selected generation {b['generation']}, {msg}; wrote {d / 'config.json'}")
     return 0
 
 
