@@ -154,6 +154,7 @@ def test_the_hinged_solution_converges_to_the_event_driven_reference():
     assert out["order_history_error"]["fit"] > 1.0
 
 
+@pytest.mark.expensive  # compiles the held _chunk_2d (56 s cold in CI); the held single step is in the default suite
 def test_the_batch_and_the_single_stepper_agree_bit_for_bit_with_hinges():
     b = biaxial_paper_bridge("isolated", pier_hinge=HINGE, hinge_interaction="circular")
     n, m = 2, 300
