@@ -35,6 +35,10 @@ from numba import njit
 from .biaxial_kernel import _balance, _predict, _update, _velocity_part
 from .layout import STATE_LIMIT
 
+# called, not inlined: the held entry points (single, chunk, batch) then share one cached compile
+# of the balance, where each inlined copy made its entry point's first compile about 140 s cold
+_balance_call = njit(cache=True)(_balance.py_func)
+
 
 class HeldModel2D(NamedTuple):
     """``StepModel2D`` (the same fields first, in its order) and the hinge holds."""
@@ -187,7 +191,7 @@ def _steps2d_held(mdl, z, f_prev, w_prev, status, v, lam, w, cap_mult, hist, wor
                 vv[i] = v[i]
                 ll[i] = lam[i]
             for _rep in range(nh + 1):
-                n_it += _balance(Dx, c, W, mu_max, mu_min, rate, px, st, vhat, f_prev, f, vv, ll, cap, work)
+                n_it += _balance_call(Dx, c, W, mu_max, mu_min, rate, px, st, vhat, f_prev, f, vv, ll, cap, work)
                 released = False
                 for j in range(nh):  # a held slider that broke away within the step: not held
                     if cap[q + j] > 0.0 and st[Hx[j]] != 0:
