@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from test_benchmark_reward import synthetic_records
+from test_recentre_task import _rollout  # the same episode rollout
 
 import fpb_env  # noqa: F401
 from fpb_env.analysis.metrics import response_measures
@@ -35,17 +36,6 @@ PGA = {"pga_range_g": None}
 def _records(n, duration):
     """Synthetic records at 1 g: strong enough that the non-ductile piers yield."""
     return [gm.scaled_to_pga(1.0) for gm in synthetic_records(n, duration)]
-
-
-def _rollout(env, gm, actions):
-    obs, _ = env.reset(seed=0, options={"ground_motion": gm})
-    obs_l, rew, done, k, info = [obs], [], False, 0, {}
-    while not done:
-        obs, r, te, tr, info = env.step(actions[k % len(actions)])
-        obs_l.append(obs)
-        rew.append(r)
-        done, k = te or tr, k + 1
-    return np.array(obs_l), np.array(rew), te, tr, info
 
 
 def test_return_is_minus_the_task_score():
