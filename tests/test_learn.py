@@ -113,7 +113,7 @@ def test_heldout_table(setup):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["search", "--task", "fpb_env/FPBBridge-v1"], "friction task"),
+    (["search", "--task", "fpb_env/FPBBridge-v1"], "pier hinges"),
     (["search", "--task", "nope"], "task must be one of"),
     (["search", "--task", RECENTRE_ENV, "--seeds", "1", "1"], "distinct"),
     (["search", "--task", RECENTRE_ENV, "--sigma0", "0"], "sigma0"),

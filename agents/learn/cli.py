@@ -1,6 +1,12 @@
 """``python -m agents.learn search|evaluate``: the CMA-ES policy search on a task and its held-out
 evaluation.
 
+The law is the task's channel's residual law (:func:`agents.learn.law.law_class`): the residual
+friction law on the friction tasks (``fpb_env/FPBBridgeFriction-v1``,
+``fpb_env/FPBBridgeRecentre-v0``), the residual device law on the yielding-pier task
+(``fpb_env/FPBBridgeYield-v0``). The passive level it starts from is the best of the headroom
+table's passive grid of the task (:func:`agents.headroom.grids.passive`) on the training records.
+
 ``search --task ID --seeds 0 1 2 3 4 --generations G [--folder models]`` tunes the passive
 level on the training records (the friction grid of :mod:`agents.headroom.grids`), then runs
 (or resumes) one search per seed in ``FOLDER/cmaes_<env>_seed<k>/`` (``state.pkl``, the
@@ -35,7 +41,7 @@ import numpy as np
 
 from fpb_env.benchmark.tasks import task as get_task
 
-from .law import FEATURES
+from .law import law_class, law_name
 
 PREFIX = "cmaes"
 
@@ -67,11 +73,11 @@ def tune_passive(tk, train, refs, log=print) -> tuple[float, list]:
     """The best level of the passive grid on the training records, and the grid's means."""
     from fpb_env.benchmark.batch import BatchRunner, run_batch
 
-    from ..headroom.grids import PASSIVE
+    from ..headroom.grids import passive
 
     runner = BatchRunner(tk.env_id, None, len(train), accumulate=False)
     means = []
-    for c in PASSIVE[tk.channel]:
+    for c in passive(tk.channel, tk.env_id):  # the headroom table's passive grid, the task's levels in
         eps = run_batch(c.factory, train, params=c.params, runner=runner)
         means.append((c.params["level"], float(np.mean([tk.score(e.measures, refs[e.record]) for e in eps]))))
     best = min(means, key=lambda m: m[1])
@@ -84,7 +90,8 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True)
     for name in ("search", "evaluate"):
         s = sub.add_parser(name)
-        s.add_argument("--task", required=True, help="a task id of fpb_env.benchmark.tasks (a friction task)")
+        s.add_argument("--task", required=True, 
+                       help="a task id of fpb_env.benchmark.tasks (a 1-D friction task or the yielding-pier task)")
         s.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
         s.add_argument("--folder", default="models", help="parent of the run folders")
         s.add_argument("--cache", default="results/cache", help="folder of cached references")
@@ -110,9 +117,12 @@ def main(argv: list[str] | None = None) -> int:
         tk = get_task(args.task)
     except ValueError as exc:
         return _fail(str(exc))
-    if tk.channel != "friction":
-        return _fail(f"--task must be a friction task (the residual law drives the bearing friction), "
-                     f"got {args.task!r}")
+    if tk.channel not in ("friction", "device") or tk.bidirectional:
+        return _fail(f"--task must be a 1-D friction or device task (the residual laws drive the bearing friction "
+                     f"or the abutment device), got {args.task!r} (channel {tk.channel!r})")
+    if tk.channel == "device" and not tk.bridge:
+        return _fail(f"--task {args.task!r}: the residual device law needs a bridge with pier hinges (its "
+                     "features include the observed pier ductility): the yielding-pier task fpb_env/FPBBridgeYield-v0")
     if any(s < 0 for s in args.seeds) or len(set(args.seeds)) != len(args.seeds):
         return _fail(f"--seeds must be distinct non-negative integers, got {args.seeds}")
     if not args.prefix or any(c in args.prefix for c in "/\\") or args.prefix != args.prefix.strip():
@@ -149,7 +159,8 @@ def _refs(tk, records, cache):
     from fpb_env.benchmark.cache import ResultCache
     from fpb_env.benchmark.reference_bridges import references
 
-    return references(records, conventional=False, cache=ResultCache(cache))
+    # the task's own bridge (the yielding task's hinged piers): its references are that bridge's
+    return references(records, conventional=False, cache=ResultCache(cache), bridge=tk.bridge)
 
 
 def _search(tk, args) -> int:
@@ -175,7 +186,8 @@ def _search(tk, args) -> int:
         st = run_search(tk, train, val, refs, passive=passive, seed=seed, generations=args.generations, folder=d,
                         runner=runner, sigma0=args.sigma0, popsize=args.popsize, **safe)
         cfg = {"command": command, "algo": "cmaes", "task": tk.env_id, "seed": seed, "passive_level": passive,
-               "passive_grid_train": grid, "features": list(FEATURES), "law": "agents.learn.law.ResidualFrictionLaw",
+               "passive_grid_train": grid, "features": list(law_class(tk.channel).features_names),
+               "law": law_name(law_class(tk.channel)),
                "popsize": args.popsize, "sigma0": args.sigma0, "generations": len(st["curve"]) - 1,
                "n_train": len(train), "n_val": len(val), "selected": st["best"], "curve": st["curve"],
                "seconds_last_call": time.perf_counter() - t0, **safe}  # fmt: skip

@@ -32,8 +32,9 @@ from fpb_env.benchmark.tasks import Task
 
 from ..compare.runs import recording_of
 from ..compare.stats import N_BOOT, cluster_bootstrap, paired
-from ..headroom.grids import PASSIVE, causal
-from .law import ResidualFrictionLaw
+from ..headroom.grids import causal
+from ..headroom.grids import passive as passive_grid
+from .law import law_class
 
 
 def _best_on(task: Task, test: Sequence, refs: Mapping, grid, runner: BatchRunner) -> tuple:
@@ -55,7 +56,7 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
     names = [g.name for g in test]
     cluster = {g.name: recording_of(g) for g in test}
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test) * (len(thetas) + 1)))
-    law = ResidualFrictionLaw(runner.env.single_env, passive=passive)
+    law = law_class(task.channel)(runner.env.single_env, passive=passive)
     labels = ["passive", *thetas]
     vecs = [np.zeros(len(law.theta0)), *(np.asarray(t, dtype=float) for t in thetas.values())]
     specs = [EpisodeSpec(g, 0, None, v) for v in vecs for g in test]
@@ -69,8 +70,8 @@ def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: M
     log(f"learned and passive on {len(test)} test records: "
         + ", ".join(f"{k} {v.mean():.4f}" for k, v in score.items()))
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)), accumulate=False)
-    b_label, b, b_j1 = _best_on(task, test, refs, PASSIVE[task.channel], runner)
-    c_label, c, c_j1 = _best_on(task, test, refs, causal(task.channel), runner)
+    b_label, b, b_j1 = _best_on(task, test, refs, passive_grid(task.channel, task.env_id), runner)
+    c_label, c, c_j1 = _best_on(task, test, refs, causal(task.channel, task.env_id), runner)
     log(f"passive ceiling {b_label} {b.mean():.4f}; causal ceiling {c_label} {c.mean():.4f}")
     seeds = list(thetas)
     seed_mean = np.mean([score[s] for s in seeds], axis=0)

@@ -66,6 +66,7 @@ class ResidualFrictionLaw(Controller):
     drives = ("friction",)
     requires = ("deck_vel", "deck_disp", "ground_acc")
     state_fields = {"a_max": 0.0, "quiet_t": 0.0}
+    features_names = FEATURES
 
     def __init__(self, env: Any = None, passive: float = 0.0, theta: Sequence[float] | None = None,
                  control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
@@ -132,7 +133,27 @@ def check_theta(theta: Any) -> np.ndarray:
     return t
 
 
-def load_law(folder: Any, env: Any) -> ResidualFrictionLaw:
+def law_class(channel: str) -> type:
+    """The residual law of an action channel: ``"friction"`` :class:`ResidualFrictionLaw`,
+    ``"device"`` :class:`~agents.learn.device_law.ResidualDeviceLaw`."""
+    if channel == "friction":
+        return ResidualFrictionLaw
+    if channel == "device":
+        from .device_law import ResidualDeviceLaw
+
+        return ResidualDeviceLaw
+    raise ValueError(f"the residual laws drive the 'friction' or the 'device' channel, got channel={channel!r}")
+
+
+LAWS = {"agents.learn.law.ResidualFrictionLaw": "friction", "agents.learn.device_law.ResidualDeviceLaw": "device"}
+
+
+def law_name(cls: type) -> str:
+    """The dotted name of a residual law class, as a run folder's ``config.json`` records it."""
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+def load_law(folder: Any, env: Any) -> Controller:
     """The selected law of a run folder (``config.json`` of ``python -m agents.learn search``) on ``env``."""
     import json
     from pathlib import Path
@@ -141,6 +162,10 @@ def load_law(folder: Any, env: Any) -> ResidualFrictionLaw:
     if not path.is_file():
         raise ValueError(f"no config.json in {folder!s}: not a run folder of python -m agents.learn search")
     cfg = json.loads(path.read_text())
-    if cfg.get("features") != list(FEATURES):
-        raise ValueError(f"{path} has features {cfg.get('features')!r}, this law {list(FEATURES)!r}")
-    return ResidualFrictionLaw(env, passive=cfg["passive_level"], theta=cfg["selected"]["theta"])
+    name = cfg.get("law", "agents.learn.law.ResidualFrictionLaw")
+    if name not in LAWS:
+        raise ValueError(f"{path} has law {name!r}, not one of {sorted(LAWS)}")
+    cls = law_class(LAWS[name])
+    if cfg.get("features") != list(cls.features_names):
+        raise ValueError(f"{path} has features {cfg.get('features')!r}, this law {list(cls.features_names)!r}")
+    return cls(env, passive=cfg["passive_level"], theta=cfg["selected"]["theta"])

@@ -1,5 +1,7 @@
 """Direct policy search with common random numbers: CMA-ES (pycma) over the weights of the
-residual friction law (:mod:`agents.learn.law`), resumable, the model chosen on validation.
+residual law of the task's channel (:func:`agents.learn.law.law_class`: the residual friction
+law, :mod:`agents.learn.law`, or the residual device law, :mod:`agents.learn.device_law`),
+resumable, the model chosen on validation.
 
 One generation is **one** batched call (:func:`evaluate`): every candidate of the population
 and the distribution's mean on every training record, and the mean on every validation record,
@@ -45,7 +47,7 @@ from fpb_env.benchmark.tasks import Task
 from fpb_env.model import _validate as check
 
 from ..oracle.cmaes import CMA_HINT
-from .law import FEATURES, ResidualFrictionLaw
+from .law import law_class
 
 STATE = "state.pkl"
 STATE_VERSION = 1
@@ -90,7 +92,7 @@ def shear_penalty(j1_iso: np.ndarray, limit: float, weight: float) -> float:
     return float(weight) * float(np.mean(np.maximum(np.asarray(j1_iso, dtype=float) - float(limit), 0.0)))
 
 
-def evaluate(runner: BatchRunner, law: ResidualFrictionLaw, task: Task, refs: dict,
+def evaluate(runner: BatchRunner, law: Any, task: Task, refs: dict,
              jobs: Sequence[tuple[np.ndarray, Sequence]], *, with_j1: bool = False) -> list:  # fmt: skip
     """The task's per-record scores of each ``(theta, records)`` job, all in one batched call.
 
@@ -191,9 +193,12 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
         raise ValueError(f"shear_weight needs a shear_limit, got shear_weight={shear_weight!r} and no limit")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    law = ResidualFrictionLaw(runner.env.single_env, passive=passive)
+    law = law_class(task.channel)(runner.env.single_env, passive=passive)
+    n_feat = len(law.features_names)
     setup = {"task": task.env_id, "passive": float(passive), "seed": int(seed), "sigma0": float(sigma0),
              "train": [g.name for g in train], "val": [g.name for g in val]}  # fmt: skip
+    if task.channel != "friction":  # only then: the friction searches' checkpoints resume as before
+        setup["channel"] = task.channel
     if safe:  # only then: the plain search's checkpoints keep their setup and resume as before
         setup |= {"shear_limit": float(shear_limit), "shear_weight": float(shear_weight)}
 
@@ -207,7 +212,7 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
             raise ValueError(f"{folder / STATE} was made with other {diff}: use a new folder")
         log(f"resuming {folder} at generation {len(state['curve']) - 1}")
     else:
-        zero = np.zeros(len(FEATURES))
+        zero = np.zeros(n_feat)
         (tr, tr_j1), (va, va_j1) = evaluate(runner, law, task, refs, [(zero, train), (zero, val)], with_j1=True)
         c0 = {"generation": 0, "evaluations": 0, "train_best": float(tr.mean() + pen(tr_j1)),
               "train_median": float(tr.mean() + pen(tr_j1)), "train_mean": float(tr.mean()),
@@ -216,7 +221,7 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
         if safe:
             c0 |= {"train_penalty": pen(tr_j1), "val_penalty": pen(va_j1), "val_objective": va.mean() + pen(va_j1)}
             best |= {"val": c0["val_objective"], "val_score": float(va.mean()), "val_penalty": pen(va_j1)}
-        state = {"version": STATE_VERSION, "es": new_strategy(len(FEATURES), seed, sigma0, popsize),
+        state = {"version": STATE_VERSION, "es": new_strategy(n_feat, seed, sigma0, popsize),
                  "setup": setup, "curve": [c0], "best": best}
         _dump(folder / STATE, state)
         log(f"generation 0 (the passive {passive}): train {tr.mean():.4f}, validation {va.mean():.4f}"

@@ -1,0 +1,129 @@
+"""The residual device law that the direct policy search tunes on a device task (the yielding
+piers, ``fpb_env/FPBBridgeYield-v0``): the train-tuned passive device level plus a learned linear
+correction on a few bounded causal features.
+
+    s = clip(s_passive + theta . f(obs, history), 0, 1)
+
+so ``theta = 0`` **is** the passive setting (the same float64 level, hence the same action, as
+:class:`~fpb_env.benchmark.passive.ConstantLevel` at ``s_passive``). It is the device twin of
+:class:`~agents.learn.law.ResidualFrictionLaw`, with features that span the device's causal law
+families of :mod:`agents.headroom.grids` (the intensity ratchets, the ratchet on the observed
+pier ductility, the deck-displacement feedback and ratchet, the release after the shaking). The
+features (:data:`DEVICE_FEATURES`, each in [0, 1]):
+
+* ``bias`` -- 1 (a shift of the constant level);
+* ``intensity`` -- ``min(peak |ag| / 1 g, 1)``, a ratchet on the running peak ground
+  acceleration (the yielding task's causal ceiling is ``0.1 (peak |ag| / 0.3 g)``: weight 1/3);
+* ``intensity_sqrt`` -- its square root (the ratchets of exponent 0.5);
+* ``ductility`` -- ``min(max(mu_obs - 1, 0), 1)``, ``mu_obs`` the observed running peak pier
+  displacement ductility (``peak_pier_ductility``): 0 until a pier yields;
+* ``disp`` -- ``min(|u| / 0.1 m, 1)``, ``u`` the deck-end displacement (state feedback);
+* ``disp_peak`` -- ``min(peak |u| / 0.2 m, 1)``, the observed running peak deck displacement;
+* ``released`` -- 1 once ``|ag|`` has stayed below 0.1 x its running peak for 3 s (the strong
+  shaking is over; back to 0 if it returns), as ``StructuredLaw``'s release.
+
+Each row of a batch has its own ``theta`` (:meth:`ResidualDeviceLaw.assign`, from the episode's
+payload), so a whole CMA-ES population runs in one batched call on the same episodes.
+
+Units: ``s`` [-]; the feature scales as stated ([g], [m], [s]); ductility [-].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from fpb_env.model import _validate as check
+from fpb_env.units import STANDARD_GRAVITY
+
+from ..base import Controller
+from .law import QUIET, QUIET_FRAC
+
+DEVICE_FEATURES = ("bias", "intensity", "intensity_sqrt", "ductility", "disp", "disp_peak", "released")
+AG_REF_DEVICE = 1.0  # [g] the intensity's scale (the test records' peaks reach about 1 g)
+U_REF_DEVICE = 0.1  # [m] the deck-displacement feedback's scale
+U_PEAK_REF = 0.2  # [m] the running peak deck displacement's scale
+MU_SPAN = 1.0  # [-] ductility above 1 over which the feature rises to 1
+
+
+class ResidualDeviceLaw(Controller):
+    """``s = clip(s_passive + theta . f, 0, 1)`` on the abutment device (module doc).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A device env with pier hinges (its observation has ``peak_pier_ductility``) and
+        ``control_dt``.
+    passive : float
+        The passive level ``s_passive`` [-] in [0, 1] (``theta = 0`` holds it).
+    theta : sequence of float, optional
+        The weights of :data:`DEVICE_FEATURES` [-] (default zeros), for rows with no payload.
+    control_dt : float, optional
+        The control step [s]; default the env's.
+    """
+
+    drives = ("device",)
+    requires = ("deck_disp", "peak_deck_disp", "ground_acc", "peak_pier_ductility")
+    state_fields = {"a_max": 0.0, "quiet_t": 0.0}
+    features_names = DEVICE_FEATURES
+
+    def __init__(self, env: Any = None, passive: float = 0.0, theta: Sequence[float] | None = None,
+                 control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
+        self.theta0 = check_device_theta(np.zeros(len(DEVICE_FEATURES)) if theta is None else theta)
+        self.params = {"passive": check.number("passive", passive, low=0.0, high=1.0),
+                       "theta": self.theta0.tolist()}  # fmt: skip
+        super().__init__(env, **layout)
+        if control_dt is None:
+            if env is None:
+                raise TypeError("pass env or control_dt")
+            control_dt = env.unwrapped.control_dt
+        self.control_dt = check.positive("control_dt", control_dt)
+        self._theta = np.zeros((0, len(DEVICE_FEATURES)))
+
+    def _ensure(self, n: int) -> None:
+        if n != self._n_envs:
+            self._theta = np.tile(self.theta0, (n, 1))
+        super()._ensure(n)
+
+    def assign(self, n_rows: int, rows: np.ndarray, payloads: Sequence[Any], infos: Any) -> None:
+        """Rows ``rows`` start episodes whose payloads are their ``theta`` (None: the default)."""
+        self._ensure(int(n_rows))
+        for r, p in zip(np.asarray(rows).tolist(), payloads, strict=True):
+            self._theta[r] = self.theta0 if p is None else check_device_theta(p)
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """The feature matrix ``(n, len(DEVICE_FEATURES))`` of a batch (updates the running state)."""
+        ag = self.value(obs, "ground_acc")
+        st = self._state
+        np.maximum(st["a_max"], np.abs(ag), out=st["a_max"])
+        strong = np.abs(ag) >= QUIET_FRAC * st["a_max"]
+        st["quiet_t"][:] = np.where(strong, 0.0, st["quiet_t"] + self.control_dt)
+        f = np.empty((obs.shape[0], len(DEVICE_FEATURES)))
+        f[:, 0] = 1.0
+        f[:, 1] = np.minimum(st["a_max"] / (AG_REF_DEVICE * STANDARD_GRAVITY), 1.0)
+        f[:, 2] = np.sqrt(f[:, 1])
+        mu = obs[:, self._col["peak_pier_ductility"]]  # the entry's own value is the ductility [-]
+        f[:, 3] = np.minimum(np.maximum(mu - 1.0, 0.0) / MU_SPAN, 1.0)
+        f[:, 4] = np.minimum(np.abs(self.value(obs, "deck_disp")) / U_REF_DEVICE, 1.0)
+        f[:, 5] = np.minimum(np.abs(self.value(obs, "peak_deck_disp")) / U_PEAK_REF, 1.0)
+        f[:, 6] = (st["quiet_t"] >= QUIET).astype(float)
+        return f
+
+    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        f = self.features(obs)
+        s = self.params["passive"] + np.einsum("ij,ij->i", self._theta, f)
+        return {"device": np.clip(s, 0.0, 1.0)}
+
+
+def check_device_theta(theta: Any) -> np.ndarray:
+    """``theta`` as a finite float array of ``len(DEVICE_FEATURES)``; ``ValueError`` naming it otherwise."""
+    try:
+        t = np.asarray(theta, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"theta must be {len(DEVICE_FEATURES)} numbers, got {theta!r}") from None
+    if t.shape != (len(DEVICE_FEATURES),) or not np.all(np.isfinite(t)):
+        raise ValueError(f"theta must be {len(DEVICE_FEATURES)} finite numbers (weights of {DEVICE_FEATURES}), "
+                         f"got {theta!r}")  # fmt: skip
+    return t
