@@ -7,9 +7,10 @@ from pathlib import Path
 import numpy as np
 
 
-def criteria_figure(path: Path, summ: dict, order: list[str], cols: list[str]) -> Path:
+def criteria_figure(path: Path, summ: dict, order: list[str], cols: list[str], title: str | None = None) -> Path:
     """``criteria.png``: per column of ``cols``, bars of each controller's mean and ticks at its
-    worst pair (the ratios [-]; a dashed line at 1 for the ratios to a reference bridge)."""
+    worst pair (the ratios [-]; a dashed line at 1 for the ratios to a reference bridge);
+    ``title`` replaces the bidirectional comparison's."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -31,7 +32,7 @@ def criteria_figure(path: Path, summ: dict, order: list[str], cols: list[str]) -
     first = np.atleast_1d(axes)[0]
     first.set_yticks(y, order, fontsize=7)
     first.invert_yaxis()
-    fig.suptitle("bidirectional bridge: mean over the test pairs (bars), worst pair (ticks); resultant peaks")
+    fig.suptitle(title or "bidirectional bridge: mean over the test pairs (bars), worst pair (ticks); resultant peaks")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)

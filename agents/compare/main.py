@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
         return run(args)
     task = None
     if args.task is not None:
-        from .task import configure_1d
+        from .task import configure_1d, own_comparison
 
         try:
             task = configure_1d(args)
@@ -228,6 +228,10 @@ def main(argv: list[str] | None = None) -> int:
             from .main2d import run_2d
 
             return run_2d(args, task, list(sys.argv[1:] if argv is None else argv), _check_paths)
+        if own_comparison(task):  # its own criterion or splits: agents.compare.task_run
+            from .task_run import run_task
+
+            return run_task(args, task, list(sys.argv[1:] if argv is None else argv))
     args.out = "results/compare" if args.out is None else args.out
     try:  # one BLAS thread: many small products, on machines shared with training runs
         from threadpoolctl import threadpool_limits

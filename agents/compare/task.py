@@ -9,14 +9,15 @@ A 1-D task runs the 1-D comparison itself (:mod:`agents.compare.main`) with what
   FEMA P695 far-field set: the comparison's training suite) and the test sets (the paper's
   three records, ``--records`` with no folder, and the near-field set, ``--fema nearfield``;
   ``--fema`` may pick its pulse / no-pulse part);
-* its criterion: the v1 criterion, the one the 1-D comparison computes. A task with another
-  criterion (re-centring: the residual term) is refused by name, pointing to ``--headroom``,
-  rather than ranked by a criterion that is not its own.
+* its criterion: the v1 criterion, the one the 1-D comparison computes.
 
 The non-causal references of the 1-D comparison are the abutment device's
 (:mod:`agents.compare.noncausal`): run for the device task only.
 
-A bidirectional task runs :mod:`agents.compare.main2d`.
+A task with another criterion or other splits (:func:`own_comparison`: the re-centring task, the
+yielding piers, the near-field pulses) runs its own comparison, :mod:`agents.compare.task_run`:
+its controllers tuned on its training split by its own criterion and ranked by it. A
+bidirectional task runs :mod:`agents.compare.main2d`.
 """
 
 from __future__ import annotations
@@ -39,20 +40,21 @@ def task_specs(tk: Task) -> list[Spec]:
     return [sp for sp in specs() if sp.env_id == tk.env_id or sp.name in REFERENCE_RUNS]
 
 
+def own_comparison(tk: Task) -> bool:
+    """Whether the 1-D task ``tk`` runs its own comparison (:mod:`agents.compare.task_run`): its
+    criterion is not v1's, or its record splits are not the 1-D comparison's."""
+    return not tk.bidirectional and (tk.score is not record_score or tuple(tk.train) != TRAIN_SETS
+                                     or tuple(tk.test) != TEST_SETS)  # fmt: skip
+
+
 def configure_1d(args: Any) -> Task:
-    """The task of ``args.task``; for a 1-D task, ``args`` set to its comparison (module doc:
-    ``records``, ``fema``, ``no_oracle`` and ``task_specs``). Raises ``ValueError`` (the
-    unknown id, a criterion the 1-D comparison does not compute, ``--records``)."""
+    """The task of ``args.task``; for a task of the 1-D comparison, ``args`` set to its comparison
+    (module doc: ``records``, ``fema``, ``no_oracle`` and ``task_specs``); a bidirectional task or
+    one of :func:`own_comparison` is returned as it is. Raises ``ValueError`` (the unknown id,
+    ``--records``)."""
     tk = get_task(args.task)
-    if tk.bidirectional:
+    if tk.bidirectional or own_comparison(tk):
         return tk
-    if tk.score is not record_score:
-        raise UsageError(f"--task {tk.env_id!r}: its criterion ({tk.criterion}) is not the v1 criterion that the "
-                         "1-D comparison ranks by; its headroom table: fpb-env compare --headroom --task "
-                         f"{tk.env_id}")  # fmt: skip
-    if tuple(tk.train) != TRAIN_SETS or tuple(tk.test) != TEST_SETS:
-        raise UsageError(f"--task {tk.env_id!r}: its record sets (train {tk.train}, test {tk.test}) are not the "
-                         "1-D comparison's; its headroom table: --headroom")  # fmt: skip
     if args.records is not None or args.all_files:
         raise UsageError("--records: --task fixes its test records (the paper's three and the FEMA P695 "
                          "near-field set; --fema picks the near-field set's part)")  # fmt: skip
