@@ -168,7 +168,7 @@ def test_one_d_options_are_refused_for_the_2d_task_before_any_work(opt, capsys, 
 
 @pytest.mark.parametrize("argv, match", [
     (["--task", "fpb_env/Nope-v0"], "task must be one of"),
-    (["--task", "fpb_env/FPBBridgeRecentre-v0"], "--headroom"),
+    (["--task", "fpb_env/FPBBridgeRecentre-v0", "--clairvoyant-budget", "5"], "--clairvoyant-budget"),
     (["--task", "fpb_env/FPBBridge-v1", "--records"], "--records"),
     (["--headroom", "--task", BIDIRECTIONAL_ENV, "--bootstrap", "0"], "--bootstrap"),
 ])  # fmt: skip

@@ -102,7 +102,7 @@ def test_table_refuses_shared_records_and_empty_grids():
 @pytest.mark.parametrize("argv, match", [
     (["--headroom"], "--headroom needs --task"),
     (["--headroom", "--task", "nope"], "task must be one of"),
-    (["--task", "fpb_env/FPBBridgeRecentre-v0"], "--headroom"),  # --task alone: the task's comparison
+    (["--task", "fpb_env/FPBBridgeRecentre-v0", "--no-oracle"], "--no-oracle"),  # --task alone: its comparison
     (["--headroom", "--task", "fpb_env/FPBBridge-v1", "--out", "x.txt"], "a .json file"),
     (["--headroom", "--task", "fpb_env/FPBBridge-v1", "--bootstrap", "0"], "--bootstrap"),
 ])  # fmt: skip

@@ -4,6 +4,7 @@
     fpb-env compare                     # short run on built-in synthetic motions (< 1 min)
     fpb-env compare --headroom --task fpb_env/FPBBridgeRecentre-v0 --out headroom.json  # agents.headroom
     fpb-env compare --task fpb_env/FPBBridge2D-v0 --fema nearfield  # a task's comparison (agents.compare.task)
+    fpb-env compare --task fpb_env/FPBBridgeYield-v0 --cache results/cache  # by its own criterion (task_run)
 
 Controllers: the conventional bridge (a simulated baseline, no device), the isolated and hinged
 bridges (device levels 0 and 1), a passive device at every constant level of
@@ -34,7 +35,9 @@ Outputs in ``--out``: ``summary.md``, ``per_record.csv``, ``summary.csv``, ``res
 are never overwritten without ``--overwrite``.
 
 ``--task ID`` runs a task's comparison (:mod:`~agents.compare.task`; the bidirectional task's:
-:mod:`~agents.compare.main2d`, :mod:`~agents.compare.runs2d`).
+:mod:`~agents.compare.main2d`, :mod:`~agents.compare.runs2d`; a task with its own criterion or
+splits -- re-centring, yielding piers, near-field pulses --, ranked by that criterion:
+:mod:`~agents.compare.task_run`, :mod:`~agents.compare.task_grids`).
 
 Modules: :mod:`~agents.compare.runs` (controllers, record sets, tuning, evaluation),
 :mod:`~agents.compare.goals`, :mod:`~agents.compare.report` (tables, CSV),

@@ -2,18 +2,17 @@
 
 Each controller (:class:`TaskCtl`) is a factory and a list of grid points; one with more than
 one point is tuned on the task's training split by the task's own criterion. The grids are the
-comparison's and the headroom table's, kept modest (the cost goal: a task's comparison in about
-3 min with its references cached):
+comparison's and the headroom table's (the cost goal: a task's comparison within 3 min with its
+references cached):
 
 * device (``fpb_env/FPBBridgeYield-v0``) -- passive: the levels of :data:`agents.passive.CONSTANT_LEVELS`
   between 0 and 1 (as the 1-D comparison's ``constant_<level>`` rows) and ``constant``, the
   best level of the headroom's passive grid (:func:`agents.headroom.grids.passive`, with the
   task's own levels) on training; semi-active: the classical laws of
-  :func:`agents.compare.runs.specs` (Lyapunov bang-bang, clipped optimal, modulated friction,
-  displacement trigger) on smaller grids than the 1-D comparison's (:data:`SMALL_GRIDS`), and
-  the headroom's structured causal laws (:func:`agents.headroom.grids.causal`, with the task's
-  own), one tuned controller per family (the intensity ratchet; each signal of
-  :class:`~agents.headroom.laws.DeviceLaw`);
+  :func:`agents.compare.runs.specs` with their grids there (Lyapunov bang-bang, clipped optimal,
+  modulated friction, displacement trigger: :data:`CLASSICAL`), and the headroom's structured
+  causal laws (:func:`agents.headroom.grids.causal`, with the task's own), one tuned controller
+  per family (the intensity ratchet; each signal of :class:`~agents.headroom.laws.DeviceLaw`);
 * friction (``fpb_env/FPBBridgeRecentre-v0``) -- passive: ``friction_low`` (0), ``friction_high``
   (1) and ``constant`` (the headroom's 11 friction levels, tuned); semi-active: the friction
   bang-bang law of ``specs()`` and the headroom's :class:`~agents.headroom.laws.FrictionLaw`
@@ -24,7 +23,8 @@ comparison's and the headroom table's, kept modest (the cost goal: a task's comp
   families (a device law with a constant friction, a constant device with a friction law, two
   laws), the four pairs of two constants left to the passive grid.
 
-``quick``: at most two points of each grid (its first and last), for smoke runs.
+``quick``: the classical laws' quick grids of ``specs()`` and at most two points of the other
+grids (their first and last), for smoke runs.
 """
 
 from __future__ import annotations
@@ -38,14 +38,9 @@ from ..headroom.grids import Candidate, causal, passive
 from ..passive import CONSTANT_LEVELS, ConstantFriction, ConstantLevel
 from .runs import specs
 
-#: the classical laws' grids here (smaller than the 1-D comparison's ``specs()`` grids: cost)
-SMALL_GRIDS: dict[str, dict[str, list]] = {
-    "lyapunov": {"high": [0.05, 0.2, 0.5]},
-    "clipped_optimal": {"r": [0.3, 30.0], "mode": ["continuous"], "level_max": [0.2, 1.0]},
-    "modulated_friction": {"gain": [0.5, 2.0, 8.0]},
-    "displacement_trigger": {"d_on": [0.02, 0.05], "high": [0.1, 0.2]},
-    "friction_bang_bang": {"high": [0.25, 0.5, 1.0]},
-}
+#: the classical laws of ``specs()`` run here (with their grids there); its intensity ratchet is the
+#: headroom's family instead (the same law, the headroom's grid with ``pga_ref``)
+CLASSICAL = ("lyapunov", "clipped_optimal", "modulated_friction", "displacement_trigger", "friction_bang_bang")
 
 
 @dataclass
@@ -125,10 +120,10 @@ def task_controllers(tk: Any, quick: bool = False) -> list[TaskCtl]:
         fixed = [TaskCtl("friction_low", "passive", ConstantFriction, [{"level": 0.0}]),
                  TaskCtl("friction_high", "passive", ConstantFriction, [{"level": 1.0}])]
     env_of = {"device": "fpb_env/FPBBridge-v1", "friction": "fpb_env/FPBBridgeFriction-v1"}.get(ch)
-    classical = [TaskCtl(sp.name, sp.group, sp.factory, _product(SMALL_GRIDS[sp.name]))
-                 for sp in specs() if sp.env_id == env_of and sp.name in SMALL_GRIDS]  # fmt: skip
-    out = [*fixed, const, *classical, *_families(causal(ch, tk.env_id), ch)]
+    classical = [TaskCtl(sp.name, sp.group, sp.factory, _product(sp.quick_grid if quick else sp.grid))
+                 for sp in specs() if sp.env_id == env_of and sp.name in CLASSICAL]  # fmt: skip
+    out = [*fixed, const, *_families(causal(ch, tk.env_id), ch)]
     if quick:
         for ctl in out:
             ctl.points = ctl.points[:1] + ctl.points[-1:] if len(ctl.points) > 1 else ctl.points
-    return out
+    return [*out[:len(fixed) + 1], *classical, *out[len(fixed) + 1:]]
