@@ -132,3 +132,13 @@ def test_tuned_parameters_must_be_points_of_the_task_grids(tuned, match, capsys,
     assert compare_main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --tuned") and match in err
+
+
+def test_fema_picks_the_near_field_part_of_the_test_split(monkeypatch):
+    import agents.headroom.grids as grids
+
+    monkeypatch.setattr(grids, "load_set", lambda name: [name])
+    assert tr.test_sets(task(YIELD_ENV), None) == [("paper", ["paper"]), ("nearfield", ["nearfield"])]
+    assert tr.test_sets(task(RECENTRE_ENV), "nearfield_pulse") == [("paper", ["paper"]),
+                                                                   ("nearfield_pulse", ["nearfield_pulse"])]
+    assert tr.test_sets(task(COMBINED_ENV_V1), None) == [("nearfield_pulse", ["nearfield_pulse"])]

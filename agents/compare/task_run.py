@@ -345,8 +345,9 @@ def run_task(args: Any, tk: Any, argv: list[str]) -> int:
             for g in ("semi-active", "learned")}  # fmt: skip
     timings["total"] = time.perf_counter() - t_start
     title = (f"## {tk.env_id}: mean over {len(test)} test records x {len(args.seeds)} seed(s), "
-             f"{len(set(cluster.values()))} recordings; score = {tk.criterion}; tuned on {len(train)} training "
-             "records by this score; 95 % intervals resampling recordings; paired differences to "
+             f"{len(set(cluster.values()))} recordings; score = {tk.criterion}; "
+             + (f"tuned parameters from {args.tuned}" if args.tuned else f"tuned on {len(train)} training records")
+             + " by this score; 95 % intervals resampling recordings; paired differences to "
              f"{BEST} ({summ[BEST]['setting']}, the best passive setting on training)")  # fmt: skip
     text = [table_text(tk, stats, summ, worst, order, terms, title), ""]
     for label, n in (("best passive (training-tuned)", BEST), ("best semi-active", best["semi-active"]),
