@@ -70,7 +70,7 @@ def test_features_are_bounded_and_read_the_ductility(setup):
     obs = np.zeros((3, len(lab)))
     obs[:, lab.index("ground_acc")] = np.array([20.0, 2.0, 0.0]) / u.observation_scales["ground_acc"]
     obs[:, lab.index("peak_pier_ductility")] = [0.5, 1.4, 9.0]  # the entry's value is the ductility
-    obs[:, lab.index("deck_disp")] = np.array([0.05, 1.0, 0.0]) / u.observation_scales["deck_disp"]
+    obs[:, lab.index("peak_deck_disp")] = np.array([0.1, 1.0, 0.0]) / u.observation_scales["peak_deck_disp"]
     law.predict(obs, episode_start=np.ones(3, dtype=bool))
     f = law.features(obs)
     assert np.all((f >= 0) & (f <= 1))
@@ -78,7 +78,7 @@ def test_features_are_bounded_and_read_the_ductility(setup):
     assert f[0, g("intensity")] == 1.0 and f[1, g("intensity")] == pytest.approx(2.0 / 9.80665)
     assert f[1, g("intensity_sqrt")] == pytest.approx(np.sqrt(2.0 / 9.80665))
     assert list(f[:, g("ductility")]) == pytest.approx([0.0, 0.4, 1.0])
-    assert list(f[:, g("disp")]) == pytest.approx([0.5, 1.0, 0.0])
+    assert list(f[:, g("disp_peak")]) == pytest.approx([0.5, 1.0, 0.0])
 
 
 @pytest.mark.parametrize("kw, match", [({"theta": [1.0]}, f"theta must be {N}"),
@@ -105,6 +105,10 @@ def test_search_starts_at_the_passive_resumes_and_loads_back(setup, tmp_path):
     resumed = run_search(TASK, train, val, refs, generations=2, folder=tmp_path / "b", **kw)
     assert whole["curve"] == resumed["curve"] and whole["best"] == resumed["best"]
     assert load_state(tmp_path / "a")["setup"]["channel"] == "device"
+    from agents.learn.device_law import THETA_LOWER, THETA_UPPER
+
+    for e in whole["curve"][1:]:  # every mean the search scored is a ratchet with a release
+        assert np.all(np.array(e["mean_theta"]) >= THETA_LOWER) and np.all(np.array(e["mean_theta"]) <= THETA_UPPER)
     eps = run_batch(ConstantLevel, val, params={"level": 0.11}, runner=runner)
     passive_val = np.mean([TASK.score(e.measures, refs[e.record]) for e in eps])
     assert whole["curve"][0]["val_mean"] == pytest.approx(passive_val, abs=1e-9)
@@ -141,3 +145,13 @@ def test_shipped_device_configs_select_on_validation_only():
         vals = [e["val_mean"] for e in cfg["curve"]]
         assert cfg["law"] == "agents.learn.device_law.ResidualDeviceLaw"
         assert cfg["selected"]["val"] == min(vals) and cfg["selected"]["generation"] == vals.index(min(vals))
+
+
+def test_the_search_keeps_the_weights_a_ratchet_with_a_release():
+    from agents.learn.device_law import THETA_LOWER, THETA_UPPER
+
+    x = np.array([-0.3, -0.2, 0.1, -0.05, 0.0, 0.4])
+    t = ResidualDeviceLaw.theta_map(x)
+    assert np.all(t >= THETA_LOWER) and np.all(t <= THETA_UPPER)
+    assert list(t) == pytest.approx([-0.3, 0.2, 0.1, 0.05, 0.0, -0.4])  # reflected at 0, the bias free
+    assert np.array_equal(ResidualDeviceLaw.theta_map(np.zeros(N)), np.zeros(N))  # x = 0 is the passive

@@ -17,10 +17,18 @@ features (:data:`DEVICE_FEATURES`, each in [0, 1]):
 * ``intensity_sqrt`` -- its square root (the ratchets of exponent 0.5);
 * ``ductility`` -- ``min(max(mu_obs - 1, 0), 1)``, ``mu_obs`` the observed running peak pier
   displacement ductility (``peak_pier_ductility``): 0 until a pier yields;
-* ``disp`` -- ``min(|u| / 0.1 m, 1)``, ``u`` the deck-end displacement (state feedback);
 * ``disp_peak`` -- ``min(peak |u| / 0.2 m, 1)``, the observed running peak deck displacement;
 * ``released`` -- 1 once ``|ag|`` has stayed below 0.1 x its running peak for 3 s (the strong
   shaking is over; back to 0 if it returns), as ``StructuredLaw``'s release.
+
+**A ratchet with a release.** The four running measures never decrease, so with their weights
+>= 0 the level never falls while the ground shakes; the release's weight <= 0 only lowers it
+once the shaking is over. The search keeps the weights there (:meth:`ResidualDeviceLaw.theta_map`,
+:data:`THETA_LOWER`, :data:`THETA_UPPER`): the test records (near-field, up to about 1 g) are
+stronger than the training ones, and a level that a learned negative weight lowers on a strong
+record is what extrapolates worst (the first search, with free weights and a state feedback on
+``|u|``, scored 0.43-0.93 on test against the passive's 0.55: ``models/README.md``). The law
+itself takes any finite weights.
 
 Each row of a batch has its own ``theta`` (:meth:`ResidualDeviceLaw.assign`, from the episode's
 payload), so a whole CMA-ES population runs in one batched call on the same episodes.
@@ -41,9 +49,11 @@ from fpb_env.units import STANDARD_GRAVITY
 from ..base import Controller
 from .law import QUIET, QUIET_FRAC
 
-DEVICE_FEATURES = ("bias", "intensity", "intensity_sqrt", "ductility", "disp", "disp_peak", "released")
+DEVICE_FEATURES = ("bias", "intensity", "intensity_sqrt", "ductility", "disp_peak", "released")
+#: the search's bounds on the weights (module doc): the ratchets' >= 0, the release's <= 0
+THETA_LOWER = np.array([-np.inf, 0.0, 0.0, 0.0, 0.0, -np.inf])
+THETA_UPPER = np.array([np.inf, np.inf, np.inf, np.inf, np.inf, 0.0])
 AG_REF_DEVICE = 1.0  # [g] the intensity's scale (the test records' peaks reach about 1 g)
-U_REF_DEVICE = 0.1  # [m] the deck-displacement feedback's scale
 U_PEAK_REF = 0.2  # [m] the running peak deck displacement's scale
 MU_SPAN = 1.0  # [-] ductility above 1 over which the feature rises to 1
 
@@ -65,7 +75,7 @@ class ResidualDeviceLaw(Controller):
     """
 
     drives = ("device",)
-    requires = ("deck_disp", "peak_deck_disp", "ground_acc", "peak_pier_ductility")
+    requires = ("peak_deck_disp", "ground_acc", "peak_pier_ductility")
     state_fields = {"a_max": 0.0, "quiet_t": 0.0}
     features_names = DEVICE_FEATURES
 
@@ -81,6 +91,16 @@ class ResidualDeviceLaw(Controller):
             control_dt = env.unwrapped.control_dt
         self.control_dt = check.positive("control_dt", control_dt)
         self._theta = np.zeros((0, len(DEVICE_FEATURES)))
+
+    @staticmethod
+    def theta_map(x: np.ndarray) -> np.ndarray:
+        """The search's coordinates ``x`` to weights within :data:`THETA_LOWER`, :data:`THETA_UPPER`,
+        by reflection at the bounds (continuous; ``x = 0`` is ``theta = 0``, the passive)."""
+        t = np.asarray(x, dtype=float).copy()
+        lo, hi = np.isfinite(THETA_LOWER), np.isfinite(THETA_UPPER)
+        t[lo] = THETA_LOWER[lo] + np.abs(t[lo] - THETA_LOWER[lo])
+        t[hi] = THETA_UPPER[hi] - np.abs(THETA_UPPER[hi] - t[hi])
+        return t
 
     def _ensure(self, n: int) -> None:
         if n != self._n_envs:
@@ -106,9 +126,8 @@ class ResidualDeviceLaw(Controller):
         f[:, 2] = np.sqrt(f[:, 1])
         mu = obs[:, self._col["peak_pier_ductility"]]  # the entry's own value is the ductility [-]
         f[:, 3] = np.minimum(np.maximum(mu - 1.0, 0.0) / MU_SPAN, 1.0)
-        f[:, 4] = np.minimum(np.abs(self.value(obs, "deck_disp")) / U_REF_DEVICE, 1.0)
-        f[:, 5] = np.minimum(np.abs(self.value(obs, "peak_deck_disp")) / U_PEAK_REF, 1.0)
-        f[:, 6] = (st["quiet_t"] >= QUIET).astype(float)
+        f[:, 4] = np.minimum(np.abs(self.value(obs, "peak_deck_disp")) / U_PEAK_REF, 1.0)
+        f[:, 5] = (st["quiet_t"] >= QUIET).astype(float)
         return f
 
     def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:

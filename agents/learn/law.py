@@ -86,6 +86,11 @@ class ResidualFrictionLaw(Controller):
         self.control_dt = check.positive("control_dt", control_dt)
         self._theta = np.zeros((0, len(FEATURES)))
 
+    @staticmethod
+    def theta_map(x: np.ndarray) -> np.ndarray:
+        """The search's coordinates to weights: the identity (the weights are free)."""
+        return np.asarray(x, dtype=float)
+
     def _ensure(self, n: int) -> None:
         if n != self._n_envs:
             self._theta = np.tile(self.theta0, (n, 1))

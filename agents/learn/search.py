@@ -229,8 +229,11 @@ def run_search(task: Task, train: Sequence, val: Sequence, refs: dict, *, passiv
     es = state["es"]
     while len(state["curve"]) <= generations:
         X = np.array(es.ask(), dtype=float)
-        mean = np.asarray(es.mean, dtype=float).copy()
-        res = evaluate(runner, law, task, refs, [*((x, train) for x in X), (mean, train), (mean, val)], with_j1=True)
+        # the law's weights of the search's coordinates (the identity for the friction law; the
+        # device law's bounds by reflection), the population's and the mean's
+        mean = law.theta_map(np.asarray(es.mean, dtype=float).copy())
+        res = evaluate(runner, law, task, refs, [*((law.theta_map(x), train) for x in X), (mean, train), (mean, val)],
+                       with_j1=True)  # fmt: skip
         # the objective: the mean training score (plus the shear penalty in the safety-aware search)
         f = np.array([sc.mean() + pen(j1) for sc, j1 in res[: len(X)]])
         es.tell(list(X), f.tolist())
