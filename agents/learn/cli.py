@@ -26,6 +26,12 @@ Records: training = the task's synthetic training motions and the FEMA P695 far-
 **training** part (``farfield_split()[0]``); validation = ``farfield_split()[1]`` (the task's
 validation set); test = the task's test sets. Unscaled, reset seed 0.
 
+``--train-scales 1 2`` adds a copy of every training and validation record at twice its
+amplitude (``<name>@x2``): the test records (near-field, PGA up to 1.4 g) are stronger than the
+training ones (up to 0.8 g), and a law learns how the level should grow with the intensity only
+from records that span it. The passive level it starts from, and that the held-out evaluation
+compares with, is tuned on the same amplified training records.
+
 Errors: one ``error: ...`` line on stderr and exit status 2, before any work.
 """
 
@@ -69,6 +75,17 @@ def splits(tk) -> tuple[list, list, list]:
     return train, val, load_split(tk.test)
 
 
+def amplified(records, factors) -> list:
+    """Each record at each amplitude factor (issue 22's training-data augmentation): the factor 1
+    is the record itself, any other one a copy scaled by it and named ``<name>@x<factor>``."""
+    import dataclasses
+
+    out = []
+    for f in factors:
+        out += [g if f == 1.0 else dataclasses.replace(g.scaled(f), name=f"{g.name}@x{f:g}") for g in records]
+    return out
+
+
 def tune_passive(tk, train, refs, log=print) -> tuple[float, list]:
     """The best level of the passive grid on the training records, and the grid's means."""
     from fpb_env.benchmark.batch import BatchRunner, run_batch
@@ -103,6 +120,9 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--shear-limit", type=float, default=None,
                    help="safety-aware search: penalise J1/J1_iso above this (e.g. 1.05); off by default")
     s.add_argument("--shear-weight", type=float, default=None, help="the penalty's weight W (with --shear-limit)")
+    s.add_argument("--train-scales", type=float, nargs="+", default=[1.0], metavar="F",
+                   help="the training and validation records at each amplitude factor F (default 1: as they are); "
+                        "the passive level is tuned on the same amplified records; the test records are never scaled")
     e = sub.choices["evaluate"]
     e.add_argument("--out", default=None, help="write the result as JSON here")
     e.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
@@ -137,6 +157,9 @@ def main(argv: list[str] | None = None) -> int:
             return _fail(f"--shear-weight must be a positive number, got {w}")
         if args.generations < 0:
             return _fail(f"--generations must be >= 0, got {args.generations}")
+        sc = args.train_scales
+        if not all(np.isfinite(f) and 0 < f <= 10 for f in sc) or len(set(sc)) != len(sc):
+            return _fail(f"--train-scales must be distinct factors in (0, 10], got {sc}")
         if args.popsize < 2:
             return _fail(f"--popsize must be >= 2, got {args.popsize}")
         if not args.sigma0 > 0 or not np.isfinite(args.sigma0):
@@ -169,6 +192,7 @@ def _search(tk, args) -> int:
     from .search import run_search
 
     train, val, _ = splits(tk)
+    train, val = amplified(train, args.train_scales), amplified(val, args.train_scales)
     refs = _refs(tk, [*train, *val], args.cache)
     passive, grid = tune_passive(tk, train, refs)
     runner = BatchRunner(tk.env_id, None, min(MAX_ROWS, (args.popsize + 1) * len(train) + len(val)), accumulate=False)
@@ -178,6 +202,8 @@ def _search(tk, args) -> int:
     safe = {} if args.shear_limit is None else {"shear_limit": args.shear_limit, "shear_weight": args.shear_weight}
     if safe:
         command += ["--shear-limit", str(args.shear_limit), "--shear-weight", str(args.shear_weight)]
+    if args.train_scales != [1.0]:
+        command += ["--train-scales", *map(str, args.train_scales)]
     if args.prefix != PREFIX:
         command += ["--prefix", args.prefix]
     for seed in args.seeds:
@@ -190,7 +216,7 @@ def _search(tk, args) -> int:
                "law": law_name(law_class(tk.channel)),
                "popsize": args.popsize, "sigma0": args.sigma0, "generations": len(st["curve"]) - 1,
                "n_train": len(train), "n_val": len(val), "selected": st["best"], "curve": st["curve"],
-               "seconds_last_call": time.perf_counter() - t0, **safe}  # fmt: skip
+               "seconds_last_call": time.perf_counter() - t0, "train_scales": args.train_scales, **safe}  # fmt: skip
         (d / "config.json").write_text(json.dumps(cfg, indent=1))
         b, c0 = st["best"], st["curve"][0]
         msg = (f"validation {b['val_score']:.4f} + shear penalty {b['val_penalty']:.4f} (passive "
