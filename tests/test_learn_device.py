@@ -137,12 +137,13 @@ def test_cli_refuses_tasks_without_a_residual_law(argv, match, capsys):
 def test_shipped_device_configs_select_on_validation_only():
     from pathlib import Path
 
-    cfgs = sorted(Path(__file__).resolve().parents[1].glob("models/cmaes_FPBBridgeYield-v0_seed*/config.json"))
+    cfgs = sorted(Path(__file__).resolve().parents[1].glob("models/cmaes*_FPBBridgeYield-v0_seed*/config.json"))
     if not cfgs:
         pytest.skip("no yielding-task models shipped")
     for p in cfgs:
         cfg = json.loads(p.read_text())
-        vals = [e["val_mean"] for e in cfg["curve"]]
+        key = "val_objective" if "shear_limit" in cfg else "val_mean"  # the safety-aware search's penalised score
+        vals = [e[key] for e in cfg["curve"]]
         assert cfg["law"] == "agents.learn.device_law.ResidualDeviceLaw"
         assert cfg["selected"]["val"] == min(vals) and cfg["selected"]["generation"] == vals.index(min(vals))
 
@@ -155,3 +156,18 @@ def test_the_search_keeps_the_weights_a_ratchet_with_a_release():
     assert np.all(t >= THETA_LOWER) and np.all(t <= THETA_UPPER)
     assert list(t) == pytest.approx([-0.3, 0.2, 0.1, 0.05, 0.0, -0.4])  # reflected at 0, the bias free
     assert np.array_equal(ResidualDeviceLaw.theta_map(np.zeros(N)), np.zeros(N))  # x = 0 is the passive
+
+
+def test_amplified_records_are_scaled_copies_named_by_factor(setup):
+    from agents.learn.cli import amplified
+
+    recs = setup[0][:2]
+    out = amplified(recs, [1.0, 2.0])
+    assert [g.name for g in out] == [recs[0].name, recs[1].name, f"{recs[0].name}@x2", f"{recs[1].name}@x2"]
+    assert out[0] is recs[0] and np.array_equal(out[2].acceleration, 2.0 * recs[0].acceleration)
+
+
+@pytest.mark.parametrize("scales", [["0"], ["1", "1"], ["nan"], ["11"]])
+def test_cli_refuses_bad_train_scales(scales, capsys):
+    assert learn_main(["search", "--task", YIELD_ENV, "--train-scales", *scales]) == 2
+    assert "--train-scales must be" in capsys.readouterr().err
