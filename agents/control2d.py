@@ -18,6 +18,10 @@ action ``2 s - 1``, as in 1-D.
   the 1-D laws' physics (dissipating the deck end's motion) holds component by component.
   :class:`agents.semi_active.ClippedOptimal` designs on the direction's own ``StructuralModel``
   (``model.x`` / ``model.y`` of the ``BiaxialModel``).
+* :class:`ResultantRatchet` -- both devices at one level that ratchets up with the running peak
+  of the **resultant** ground acceleration ``sqrt(ag_x^2 + ag_y^2)``: the intensity ratchet of
+  :class:`agents.adaptive.IntensityRatchet` on the measure of the two components together (the
+  bidirectional task's criterion is on resultant peaks, so its intensity is the resultant's).
 
 Units: levels [-]; the 1-D laws' parameters in their units.
 """
@@ -29,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from fpb_env.model import _validate as check
+from fpb_env.units import STANDARD_GRAVITY
 
 DIRECTIONS = ("x", "y")
 
@@ -93,6 +98,63 @@ class ConstantLevels(_Controller2D):
 
     def _levels(self, obs: np.ndarray, starts: np.ndarray | None) -> np.ndarray:
         return np.broadcast_to(np.array([self.params["level"], self.params["level_y"]]), (obs.shape[0], 2))
+
+
+class ResultantRatchet(_Controller2D):
+    """Both devices at ``clip(level_ref (a_max / pga_ref)^exponent, 0, level_max)``, ``a_max``
+    the running peak of ``sqrt(ag_x^2 + ag_y^2)`` [g] since the episode started (module doc).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A bidirectional env (its ``ground_acc_x`` and ``ground_acc_y`` entries).
+    level_ref : float
+        Level [-] at ``a_max = pga_ref``, in [0, 1].
+    exponent : float
+        Power of the intensity [-], >= 0 (0: the constant ``level_ref``).
+    pga_ref : float
+        Reference intensity [g], > 0.
+    level_max : float
+        Highest level [-], in [0, 1].
+    """
+
+    def __init__(self, env: Any = None, level_ref: float = 0.1, exponent: float = 0.5, pga_ref: float = 0.3,
+                 level_max: float = 1.0) -> None:  # fmt: skip
+        self.params = {"level_ref": check.number("level_ref", level_ref, low=0.0, high=1.0),
+                       "exponent": check.number("exponent", exponent, low=0.0),
+                       "pga_ref": check.positive("pga_ref", pga_ref),
+                       "level_max": check.number("level_max", level_max, low=0.0, high=1.0)}  # fmt: skip
+        super().__init__(env)
+        lab = self.observation_labels
+        missing = [nm for nm in ("ground_acc_x", "ground_acc_y") if nm not in lab]
+        if missing:
+            raise ValueError(f"ResultantRatchet needs the observation entries {missing}")
+        self._cols = [lab.index("ground_acc_x"), lab.index("ground_acc_y")]
+        self._scales = np.array([self.observation_scales["ground_acc_x"], self.observation_scales["ground_acc_y"]])
+        self._a_max = np.zeros(0)
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Forget the running peak (every row, or those of ``mask``)."""
+        if mask is None:
+            self._a_max[:] = 0.0
+        else:
+            self._a_max[np.asarray(mask, dtype=bool)] = 0.0
+
+    def _levels(self, obs: np.ndarray, starts: np.ndarray | None) -> np.ndarray:
+        n = obs.shape[0]
+        if self._a_max.shape[0] != n:
+            self._a_max = np.zeros(n)
+        if starts is not None:
+            self._a_max[np.asarray(starts, dtype=bool).reshape(-1)] = 0.0
+        ag = obs[:, self._cols] * self._scales  # [m/s^2], the two components
+        np.maximum(self._a_max, np.hypot(ag[:, 0], ag[:, 1]) / STANDARD_GRAVITY, out=self._a_max)
+        p = self.params
+        if p["exponent"] == 0.0:
+            s = np.full(n, p["level_ref"])
+        else:
+            s = p["level_ref"] * (self._a_max / p["pga_ref"]) ** p["exponent"]
+        s = np.minimum(s, p["level_max"])
+        return np.column_stack([s, s])
 
 
 def direction_labels(labels: tuple[str, ...], d: str) -> tuple[str, ...]:

@@ -281,3 +281,31 @@ def test_headroom_table_of_the_2d_task_on_short_pairs():
     assert res["rows"][ROWS[2]]["score"]["mean"] == pytest.approx(res["causal_grid"][0]["test"], abs=1e-12)
     assert means["ConstantLevels(level=0.0)"] == pytest.approx(2.0 / 3.0, abs=1e-12)
     assert "headroom of fpb_env/FPBBridge2D-v0" in table_text(res)
+
+
+def test_resultant_ratchet_levels_follow_the_resultant_peak():
+    """Both devices at one level from the running peak of sqrt(ag_x^2 + ag_y^2); a new episode
+    forgets it; the causal grid of the 2-D table holds four of them."""
+    from agents.control2d import ResultantRatchet
+    from agents.headroom.twod import causal_2d
+
+    env = gym.make(BIDIRECTIONAL_ENV, ground_motions=short_pairs(1)[0], pga_range_g=None)
+    u = env.unwrapped
+    lab = u.observation_labels
+    law = ResultantRatchet(env, level_ref=0.1, exponent=1.0, pga_ref=0.3)
+    obs = np.zeros((2, len(lab)))
+    g = 9.80665
+    obs[:, lab.index("ground_acc_x")] = np.array([0.3 * g, 0.0]) / u.observation_scales["ground_acc_x"]
+    obs[:, lab.index("ground_acc_y")] = np.array([0.4 * g, 0.15 * g]) / u.observation_scales["ground_acc_y"]
+    a, _ = law.predict(obs, episode_start=np.array([True, True]))
+    lev = 0.5 * (a[:, :2].astype(float) + 1.0)
+    assert lev[:, 0] == pytest.approx([0.1 * 0.5 / 0.3, 0.1 * 0.15 / 0.3], abs=1e-6)
+    assert np.array_equal(lev[:, 0], lev[:, 1])
+    obs[:, lab.index("ground_acc_x")] = 0.0
+    obs[:, lab.index("ground_acc_y")] = 0.0
+    a2, _ = law.predict(obs, episode_start=np.array([False, True]))  # row 0 keeps its peak, row 1 starts over
+    lev2 = 0.5 * (a2[:, 0].astype(float) + 1.0)
+    assert lev2[0] == pytest.approx(lev[0, 0], abs=1e-7) and lev2[1] == pytest.approx(0.0, abs=1e-7)
+    with pytest.raises(ValueError, match="pga_ref"):
+        ResultantRatchet(env, pga_ref=0.0)
+    assert sum(c.factory is ResultantRatchet for c in causal_2d()) == 4

@@ -10,7 +10,10 @@ run through :mod:`fpb_env.benchmark.batch2d` at the task's incidence angle:
 * causal grid (:func:`causal_2d`) -- 1-D laws per direction (:class:`agents.control2d.PerDirection`):
   the intensity ratchet on each direction's running peak ``|ag|`` (level_ref 0.05, 0.1 x
   exponent 0.5, 1), the Lyapunov bang-bang law (high 0.05) and :class:`agents.headroom.laws.DeviceLaw`'s
-  release after the strong shaking (0.05, 0.075 while shaking, then 0): 7 laws;
+  release after the strong shaking (0.05, 0.075 while shaking, then 0); and the ratchet on the
+  **resultant** peak ground acceleration, both devices at one level
+  (:class:`agents.control2d.ResultantRatchet`, level_ref 0.05, 0.1 x exponent 0.5, 1 at 0.3 g):
+  11 laws;
 * the oracle -- each pair's best passive setting of the grid.
 
 Units: levels [-]; scores [-].
@@ -26,7 +29,7 @@ import numpy as np
 
 from ..adaptive import IntensityRatchet
 from ..compare.stats import N_BOOT, cluster_bootstrap, paired
-from ..control2d import ConstantLevels, per_direction
+from ..control2d import ConstantLevels, ResultantRatchet, per_direction
 from ..semi_active import LyapunovBangBang
 from .grids import Candidate, _product
 from .laws import DeviceLaw
@@ -45,6 +48,7 @@ def causal_2d() -> list[Candidate]:
         Candidate(per_direction(LyapunovBangBang), {"high": 0.05}),
         *_product(per_direction(DeviceLaw), signal=("ground_acc_peak",), level_ref=(0.05, 0.075), exponent=(0.0,),
                   release=(0.0,), quiet=(3.0,)),
+        *_product(ResultantRatchet, level_ref=(0.05, 0.1), exponent=(0.5, 1.0), pga_ref=(0.3,)),
     ]  # fmt: skip
 
 
