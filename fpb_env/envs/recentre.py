@@ -12,7 +12,10 @@ the float64 return is then minus :func:`fpb_env.benchmark.tasks.recentre_score`
 The id has no native vector entry point (``gymnasium.make_vec`` steps copies of this env): the
 native vector env would step the same dynamics but pay the v1 return without the residual term.
 The batched evaluation (``run_batch``) runs the dynamics natively and scores the task from the
-measures (``residual_bearing_disp``), so it needs none.
+measures (``residual_bearing_disp``), so it needs none. Its episodes' ``ret`` and ``score`` are
+the native vector env's, hence v1's (without the residual term): score the task with
+``fpb_env.benchmark.tasks.TASKS[id].score(episode.measures, refs)``, as ``agents.headroom``,
+``agents.learn`` and ``fpb-env compare --task`` do.
 
 Units: SI (m).
 """

@@ -21,7 +21,10 @@ Any other reward, and a bridge without pier hinges, are refused: the identity is
 The id has no native vector entry point (``gymnasium.make_vec`` steps copies of this env): the
 native vector env would step the same dynamics but pay the v1 return without the damage terms.
 ``run_batch`` on the id runs the dynamics natively (its registration's kwargs, the hinged
-bridge included) and the task is scored from the measures.
+bridge included) and the task is scored from the measures. Its episodes' ``ret`` and ``score``
+are the native vector env's, hence v1's (without the damage terms): score the task with
+``fpb_env.benchmark.tasks.TASKS[id].score(episode.measures, refs)``, as ``agents.headroom``,
+``agents.learn`` and ``fpb-env compare --task`` do.
 
 ## Version History
 
