@@ -61,7 +61,8 @@ VAL_PGA_G = (0.3, 0.6)  # [g] each validation record is played at these PGAs
 PEAK_KEYS = ("peak_VP_kN", "peak_DB_cm", "peak_S_cm", "peak_FD_kN", "peak_AR_kN", "terminated")
 # zoo keys that configure the run, not the algorithm's constructor
 RUN_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "env_wrapper",
-            "noise_type", "noise_std", "frame_stack", "callback", "vec_env_wrapper")  # fmt: skip
+            "noise_type", "noise_std", "frame_stack", "callback", "vec_env_wrapper",
+            "zero_action_head")  # fmt: skip
 
 
 # --- hyperparameters ------------------------------------------------------------------------
@@ -134,8 +135,32 @@ def make_model(algo: str, env, hyperparams: dict[str, Any], seed: int | None = N
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {sorted(ALGOS)}, got {algo!r}")
     kw = model_kwargs(hyperparams, int(np.prod(env.action_space.shape)))
-    return ALGOS[algo](hyperparams.get("policy", "MlpPolicy"), env, seed=seed, device=device,
-                       tensorboard_log=tensorboard_log, verbose=verbose, **kw)  # fmt: skip
+    model = ALGOS[algo](hyperparams.get("policy", "MlpPolicy"), env, seed=seed, device=device,
+                        tensorboard_log=tensorboard_log, verbose=verbose, **kw)  # fmt: skip
+    if hyperparams.get("zero_action_head"):
+        zero_action_head(model)
+    return model
+
+
+def zero_action_head(model: BaseAlgorithm) -> None:
+    """Zero the last layer of the policy's action mean (weights and bias), so that the untrained
+    deterministic policy outputs 0 for every observation: with an action map centred at a tuned
+    passive level (:class:`agents.action_maps.LogLevelAction`) training starts exactly at that
+    passive (issue 22). PPO / A2C: ``policy.action_net``; SAC / TD3: the actor's last layer."""
+    import torch
+
+    pol = model.policy
+    if hasattr(pol, "action_net"):
+        layer = pol.action_net
+    elif hasattr(pol, "actor") and hasattr(pol.actor, "mu"):
+        mu = pol.actor.mu
+        linear = [m for m in mu.modules() if isinstance(m, torch.nn.Linear)]  # TD3: Linear then Tanh
+        layer = mu if isinstance(mu, torch.nn.Linear) else linear[-1]
+    else:
+        raise ValueError(f"zero_action_head: no action layer found on {type(pol).__name__}")
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.zero_()
 
 
 # --- record split and wrappers --------------------------------------------------------------
