@@ -48,3 +48,33 @@ def test_untrained_policy_is_the_passive_action_for_action():
         obs, _, term, trunc, _ = env.step(a_p)
         if term or trunc:
             break
+
+
+def test_saved_untrained_policy_scores_the_passive_on_held_out_records(tmp_path):
+    """The measurement of issue 22: an untrained zero-head policy, saved as a run of ``fpb-env
+    train`` (VecNormalize statistics, the log-level map), scores the passive to 1e-9 on records
+    through the held-out table (here a few short synthetic ones)."""
+    import json
+
+    from stable_baselines3.common.vec_env import VecNormalize
+    from test_benchmark_reward import synthetic_records
+
+    from agents.learn.heldout_rl import heldout_policies
+    from fpb_env.benchmark.policy import load_policy
+    from fpb_env.benchmark.reference_bridges import references
+    from fpb_env.benchmark.tasks import TASKS
+
+    wrapper = [{"agents.action_maps.LogLevelAction": {"center": 0.4, "decades": 0.5}}]
+    venv = VecNormalize(DummyVecEnv([lambda: LogLevelAction(gym.make(ENV), center=0.4, decades=0.5)]),
+                        norm_reward=False)  # fmt: skip
+    model = rl.make_model("ppo", venv, HP, seed=2)
+    model.save(tmp_path / "model.zip")
+    venv.save(str(tmp_path / "vecnormalize.pkl"))
+    (tmp_path / "config.json").write_text(json.dumps({"algo": "ppo", "env": ENV, "hyperparams": {
+        "normalize": "dict(norm_obs=True, norm_reward=False)", "env_wrapper": wrapper}}))
+    recs = synthetic_records(2, duration=3.0)
+    refs = references(recs, conventional=False)
+    res = heldout_policies(TASKS[ENV], recs, refs, 0.4, {"seed0": load_policy(tmp_path / "model.zip")},
+                           n_boot=20, log=lambda s: None)  # fmt: skip
+    pr = res["per_record"]
+    assert max(abs(pr["seed0"][n] - pr["passive"][n]) for n in pr["passive"]) <= 1e-9

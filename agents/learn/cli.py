@@ -127,6 +127,14 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--out", default=None, help="write the result as JSON here")
     e.add_argument("--overwrite", action="store_true", help="replace an existing --out file")
     e.add_argument("--bootstrap", type=int, default=2000)
+    r = sub.add_parser("evaluate-rl", help="saved SB3 policies (fpb-env train runs) on the task's test records")
+    r.add_argument("--task", required=True)
+    r.add_argument("--policies", nargs="+", required=True, help="model files or run folders, one per seed")
+    r.add_argument("--passive", type=float, required=True, help="the passive level the policies are compared with")
+    r.add_argument("--cache", default="results/cache")
+    r.add_argument("--out", default=None)
+    r.add_argument("--overwrite", action="store_true")
+    r.add_argument("--bootstrap", type=int, default=2000)
     return p
 
 
@@ -137,6 +145,8 @@ def main(argv: list[str] | None = None) -> int:
         tk = get_task(args.task)
     except ValueError as exc:
         return _fail(str(exc))
+    if args.cmd == "evaluate-rl":
+        return _evaluate_rl(tk, args)
     if tk.channel not in ("friction", "device") or tk.bidirectional:
         return _fail(f"--task must be a 1-D friction or device task (the residual laws drive the bearing friction "
                      f"or the abutment device), got {args.task!r} (channel {tk.channel!r})")
@@ -238,6 +248,39 @@ def _evaluate(tk, args) -> int:
     refs = _refs(tk, test, args.cache)
     res = heldout(tk, test, refs, levels.pop(), {k: c["selected"]["theta"] for k, c in cfgs.items()},
                   n_boot=args.bootstrap)
+    print(heldout_text(res))
+    if args.out is not None:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(res, indent=1, default=float))
+        print(f"wrote {args.out}")
+    return 0
+
+
+def _evaluate_rl(tk, args) -> int:
+    from fpb_env.benchmark.policy import load_policy
+
+    from .heldout import heldout_text
+    from .heldout_rl import heldout_policies
+
+    if tk.channel not in ("friction", "device") or tk.bidirectional:
+        return _fail(f"--task must be a 1-D friction or device task, got {args.task!r}")
+    if not (np.isfinite(args.passive) and 0.0 <= args.passive <= 1.0):
+        return _fail(f"--passive must be a level in [0, 1], got {args.passive}")
+    missing = [p for p in args.policies if not Path(p).exists()]
+    if missing:
+        return _fail(f"--policies: no such file or folder {missing}")
+    if args.out is not None and Path(args.out).exists() and not args.overwrite:
+        return _fail(f"{args.out} exists; use --overwrite")
+    pols = {}
+    for k, p in enumerate(args.policies):
+        try:
+            pols[f"seed{k}"] = load_policy(p)
+        except (OSError, ValueError) as exc:
+            return _fail(f"--policies {p!r} cannot be loaded: {exc}")
+    _, _, test = splits(tk)
+    refs = _refs(tk, test, args.cache)
+    res = heldout_policies(tk, test, refs, args.passive, pols, n_boot=args.bootstrap)
+    res["policies"] = list(args.policies)
     print(heldout_text(res))
     if args.out is not None:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
