@@ -78,3 +78,16 @@ def test_saved_untrained_policy_scores_the_passive_on_held_out_records(tmp_path)
                            n_boot=20, log=lambda s: None)  # fmt: skip
     pr = res["per_record"]
     assert max(abs(pr["seed0"][n] - pr["passive"][n]) for n in pr["passive"]) <= 1e-9
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["evaluate-rl", "--task", ENV, "--policies", "/nonexistent.zip", "--passive", "0.4"], "no such file"),
+    (["evaluate-rl", "--task", ENV, "--policies", "x", "--passive", "1.5"], "--passive must be"),
+    (["evaluate-rl", "--task", "fpb_env/FPBBridge2D-v0", "--policies", "x", "--passive", "0.4"], "1-D friction"),
+])
+def test_evaluate_rl_refuses_before_any_work(argv, match, capsys):
+    from agents.learn.cli import main as learn_main
+
+    assert learn_main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and match in err[0]

@@ -22,6 +22,11 @@ curve). Re-running the same command resumes every seed from its checkpoint; a la
 ``evaluate --task ID --seeds ... [--folder models] [--prefix P] [--out FILE.json [--overwrite]]`` scores the selected
 models on the task's test records (:mod:`agents.learn.heldout`).
 
+``evaluate-rl --task ID --policies P [P ...] --passive LEVEL [--out FILE.json]`` puts saved SB3
+policies (``fpb-env train`` runs, one per seed, e.g. ``RUN/best_model/best_model.zip``) in the
+same held-out table against ``ConstantFriction`` / ``ConstantLevel`` at ``LEVEL``
+(:mod:`agents.learn.heldout_rl`).
+
 Records: training = the task's synthetic training motions and the FEMA P695 far-field
 **training** part (``farfield_split()[0]``); validation = ``farfield_split()[1]`` (the task's
 validation set); test = the task's test sets. Unscaled, reset seed 0.
