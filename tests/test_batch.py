@@ -10,6 +10,10 @@ from fpb_env import Stepper, paper_bridge
 from fpb_env.motion.synthetic import kanai_tajimi
 from fpb_env.sim.batch import BatchStepper
 
+# one xdist worker runs the module (--dist loadgroup): the batch kernels (kernel.run_batch, _batch_chunk,
+# ~50 s cold) compiled once, not by both workers at the same time
+pytestmark = pytest.mark.xdist_group("batch")
+
 DT = 0.005
 
 

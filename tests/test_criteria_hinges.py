@@ -28,6 +28,12 @@ BASE_COMMIT = "d67bd0b"
 HINGE = PierHinge(yield_drift=0.0003, post_yield_ratio=0.05, plastic_hinge_length=0.6, yield_curvature=0.0025)
 ENV = "fpb_env/FPBBridge-v0"
 
+# one xdist worker runs this module and tests/test_env_hinges.py (--dist loadgroup): the hinged
+# bridge's measured vector kernel (vec_kernel.vec_step_measured_serial, of the batched measures and
+# the fragility study, ~1 min cold) and its vector kernel (vec_step_serial) compiled once, not by
+# both workers at the same time
+pytestmark = pytest.mark.xdist_group("hinged")
+
 
 @pytest.fixture(scope="module")
 def hinged():

@@ -29,6 +29,10 @@ WEAK = {"pier_hinge": PierHinge(yield_drift=0.0005, plastic_hinge_length=0.5, yi
 HINGE_LABELS = ["pier1_plastic_rotation", "pier2_plastic_rotation", "peak_pier_ductility"]
 ALLOWED = ("A Box observation space minimum value is -infinity", "A Box observation space maximum value is infinity")
 
+# one xdist worker runs this module and tests/test_criteria_hinges.py (--dist loadgroup): the hinged
+# bridge's kernels compiled once (see there)
+pytestmark = pytest.mark.xdist_group("hinged")
+
 
 def test_registered_ids_observe_no_hinge_state():
     for env_id in ("fpb_env/FPBBridge-v0", "fpb_env/FPBBridge-v1", "fpb_env/FPBBridgeFriction-v0"):

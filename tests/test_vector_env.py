@@ -20,6 +20,10 @@ from fpb_env.envs import FPBBridgeEnv
 from fpb_env.envs.vector_env import PARALLEL_MIN_ENVS, FPBBridgeVectorEnv
 from fpb_env.registration import ENV_IDS, VECTOR_ENTRY_POINT
 
+# one xdist worker runs the module (--dist loadgroup): the parallel vector kernel (vec_kernel.vec_step)
+# compiled once, not by both workers at the same time
+pytestmark = pytest.mark.xdist_group("vector")
+
 SHORT = {"synthetic_duration": 2.0, "tail_duration": 0.5}
 CASES = [
     {},
