@@ -28,11 +28,13 @@ BASE_COMMIT = "d67bd0b"
 HINGE = PierHinge(yield_drift=0.0003, post_yield_ratio=0.05, plastic_hinge_length=0.6, yield_curvature=0.0025)
 ENV = "fpb_env/FPBBridge-v0"
 
-# one xdist worker runs this module and tests/test_env_hinges.py (--dist loadgroup): the hinged
-# bridge's measured vector kernel (vec_kernel.vec_step_measured_serial, of the batched measures and
-# the fragility study, ~1 min cold) and its vector kernel (vec_step_serial) compiled once, not by
-# both workers at the same time
-pytestmark = pytest.mark.xdist_group("hinged")
+# the tests marked HINGED (here and in tests/test_env_hinges.py) run on one xdist worker (--dist
+# loadgroup): the hinged bridge's measured vector kernel (vec_kernel.vec_step_measured_serial, of the
+# batched measures and the studies, ~1 min cold), its vector kernel (vec_step_serial) and its
+# references compiled once, not by both workers at the same time. A small group, so that it is
+# queued after the larger groups and reaches the worker that frees up first, before the single
+# tests that use the same kernels (tests/test_learn_device.py, the docs' examples)
+HINGED = pytest.mark.xdist_group("hinged")
 
 
 @pytest.fixture(scope="module")
@@ -122,6 +124,7 @@ def test_j1_j10_bit_identical_to_main(configuration):
         assert (new[k] == v) or (np.isnan(new[k]) and np.isnan(v)), k
 
 
+@HINGED
 def test_batched_measures_equal_the_single_env():
     recs = [kanai_tajimi(np.random.default_rng(20 + s), 0.8 + 0.3 * s, 5.0, 0.01, name=f"kt{s}") for s in range(2)]
     kw = {"tail_duration": 2.0, "bridge": {"pier_hinge": HINGE}}
@@ -144,6 +147,7 @@ def test_batched_measures_equal_the_single_env():
     assert yielded >= 1
 
 
+@HINGED
 def test_study_table_has_the_new_columns(tmp_path):
     pytest.importorskip("pandas")
     from fpb_env.studies import ControllerSpec, Ladder, Records, Study, Variant, run
@@ -195,6 +199,7 @@ def test_compare_shows_the_new_criteria_when_present():
     assert new_table_text({"iso": {"n": 1, "mean": {}, "worst": {}}}, ["iso"], "mean") == ""
 
 
+@HINGED
 def test_fragility_with_yielding_piers_brackets_the_pier_states(tmp_path, capsys):
     pd = pytest.importorskip("pandas")
     from fpb_env.cli import main
@@ -227,6 +232,7 @@ def test_fragility_refuses_rl_with_pier_hinges(tmp_path, capsys):
     assert exc.value.code == 2 and "--pier-hinge" in capsys.readouterr().err
 
 
+@HINGED
 def test_references_of_a_hinged_bridge_are_cached(tmp_path):
     from fpb_env.benchmark import ResultCache, references
 

@@ -29,10 +29,6 @@ WEAK = {"pier_hinge": PierHinge(yield_drift=0.0005, plastic_hinge_length=0.5, yi
 HINGE_LABELS = ["pier1_plastic_rotation", "pier2_plastic_rotation", "peak_pier_ductility"]
 ALLOWED = ("A Box observation space minimum value is -infinity", "A Box observation space maximum value is infinity")
 
-# one xdist worker runs this module and tests/test_criteria_hinges.py (--dist loadgroup): the hinged
-# bridge's kernels compiled once (see there)
-pytestmark = pytest.mark.xdist_group("hinged")
-
 
 def test_registered_ids_observe_no_hinge_state():
     for env_id in ("fpb_env/FPBBridge-v0", "fpb_env/FPBBridge-v1", "fpb_env/FPBBridgeFriction-v0"):
@@ -70,6 +66,8 @@ def test_hinge_state_matches_the_histories(extra):
     assert peak_mu[-1] > 1.0 and np.abs(tp).max() > 0.0  # the hinges yielded in this episode
 
 
+# on the xdist worker of the hinged group (tests/test_criteria_hinges.py): the hinged vector kernel compiled once
+@pytest.mark.xdist_group("hinged")
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_vector_env_equals_the_single_env_bit_for_bit(mode):
     from test_vector_env import actions_for, assert_same
