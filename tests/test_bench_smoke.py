@@ -36,6 +36,9 @@ def _opensees_available() -> bool:
     return True
 
 
+# on the xdist worker of tests/test_batch.py (--dist loadgroup): its batch section steps
+# fpb_env.sim.batch.BatchStepper, whose kernels that group compiles once
+@pytest.mark.xdist_group("batch")
 def test_bench_quick_runs_and_writes_json(tmp_path):
     out = tmp_path / "bench.json"
     cmd = [sys.executable, str(BENCH), "--quick", "--out", str(out)]
