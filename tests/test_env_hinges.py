@@ -66,6 +66,8 @@ def test_hinge_state_matches_the_histories(extra):
     assert peak_mu[-1] > 1.0 and np.abs(tp).max() > 0.0  # the hinges yielded in this episode
 
 
+# on the xdist worker of the hinged group (tests/test_criteria_hinges.py): the hinged vector kernel compiled once
+@pytest.mark.xdist_group("hinged")
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_vector_env_equals_the_single_env_bit_for_bit(mode):
     from test_vector_env import actions_for, assert_same
