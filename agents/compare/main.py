@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -11,7 +10,7 @@ from pathlib import Path
 
 from fpb_env.analysis.metrics import summarise
 from fpb_env.commands._help import plain_text
-from fpb_env.commands.outputs import UsageError, check_input_dir, check_input_file, check_output_dir, fail
+from fpb_env.commands.outputs import UsageError, check_input_dir, check_output_dir, fail
 
 from ..evaluation import ResultCache, references
 from ..passive import ConstantLevel
@@ -111,13 +110,9 @@ def _check_paths(args, all_specs=None) -> tuple[Path, dict | None, list[str]]:
         raise UsageError(f"--n-synthetic must be in [1, {MAX_SYNTHETIC}], got {args.n_synthetic!r}")
     tuned = None
     if args.tuned:
-        path = check_input_file(args.tuned, "--tuned")
-        try:
-            tuned = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON: {exc}") from exc
-        if not isinstance(tuned, dict):
-            raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON (not an object)")
+        from .task import read_tuned
+
+        tuned = read_tuned(args.tuned)
         check_tuned(tuned, args.tuned, all_specs)
     for p in args.rl or []:
         path = Path(p)

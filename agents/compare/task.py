@@ -64,3 +64,20 @@ def configure_1d(args: Any) -> Task:
         args.no_oracle = True  # the non-causal references are the device's
     args.task_specs = task_specs(tk)
     return tk
+
+
+def read_tuned(arg: str) -> dict:
+    """The ``--tuned`` file's parameters (a JSON object); ``UsageError`` naming the flag otherwise."""
+    import json
+
+    from fpb_env.commands.outputs import check_input_file
+
+    path = check_input_file(arg, "--tuned")
+    try:
+        tuned = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UsageError(f"--tuned {arg!r} is not a tuned-parameters JSON: {exc}") from exc
+    if not isinstance(tuned, dict):
+        raise UsageError(f"--tuned {arg!r} is not a tuned-parameters JSON (not an object)")
+    return tuned
+

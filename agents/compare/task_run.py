@@ -42,11 +42,12 @@ import numpy as np
 from fpb_env.analysis.metrics import normalise, summarise
 from fpb_env.benchmark.criterion import record_score
 from fpb_env.benchmark.tasks import DRIFT_LIMIT, DUCTILITY_LIMIT, RESIDUAL_LIMIT, recentre_score, yield_score
-from fpb_env.commands.outputs import UsageError, check_input_file, check_output_dir, fail
+from fpb_env.commands.outputs import UsageError, check_output_dir, fail
 
 from .report import _write_csv
 from .runs import recording_of, row_of
 from .stats import score_stats
+from .task import read_tuned
 from .task_grids import TaskCtl, describe, point_json, task_controllers
 
 #: (option, argparse dest, its default) that a task's own comparison refuses
@@ -244,11 +245,7 @@ def _check(args, tk, ctls) -> tuple[Path, dict | None, list[str]]:
         check_output_dir(args.cache, "--cache")
     tuned = None
     if args.tuned:
-        path = check_input_file(args.tuned, "--tuned")
-        try:
-            tuned = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise UsageError(f"--tuned {args.tuned!r} is not a tuned-parameters JSON: {exc}") from exc
+        tuned = read_tuned(args.tuned)
         check_tuned(tuned, args.tuned, ctls)
     files = [f for f in FILES
              if not (args.tuned and f == "tuned.json") and not (args.no_figures and f.endswith(".png"))]

@@ -254,11 +254,7 @@ def _evaluate(tk, args) -> int:
     res = heldout(tk, test, refs, levels.pop(), {k: c["selected"]["theta"] for k, c in cfgs.items()},
                   n_boot=args.bootstrap)
     print(heldout_text(res))
-    if args.out is not None:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(res, indent=1, default=float))
-        print(f"wrote {args.out}")
-    return 0
+    return _write(args.out, res)
 
 
 def _evaluate_rl(tk, args) -> int:
@@ -287,8 +283,13 @@ def _evaluate_rl(tk, args) -> int:
     res = heldout_policies(tk, test, refs, args.passive, pols, n_boot=args.bootstrap)
     res["policies"] = list(args.policies)
     print(heldout_text(res))
-    if args.out is not None:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(res, indent=1, default=float))
-        print(f"wrote {args.out}")
+    return _write(args.out, res)
+
+
+def _write(out: str | None, res: dict) -> int:
+    """Write a held-out result as JSON to ``out`` (if given; checked before any work); exit status 0."""
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(json.dumps(res, indent=1, default=float))
+        print(f"wrote {out}")
     return 0

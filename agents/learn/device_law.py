@@ -38,16 +38,13 @@ Units: ``s`` [-]; the feature scales as stated ([g], [m], [s]); ductility [-].
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from fpb_env.model import _validate as check
 from fpb_env.units import STANDARD_GRAVITY
 
-from ..base import Controller
-from .law import QUIET, QUIET_FRAC
+from .law import ResidualLaw, check_weights
 
 DEVICE_FEATURES = ("bias", "intensity", "intensity_sqrt", "ductility", "disp_peak", "released")
 #: the search's bounds on the weights (module doc): the ratchets' >= 0, the release's <= 0
@@ -58,7 +55,7 @@ U_PEAK_REF = 0.2  # [m] the running peak deck displacement's scale
 MU_SPAN = 1.0  # [-] ductility above 1 over which the feature rises to 1
 
 
-class ResidualDeviceLaw(Controller):
+class ResidualDeviceLaw(ResidualLaw):
     """``s = clip(s_passive + theta . f, 0, 1)`` on the abutment device (module doc).
 
     Parameters
@@ -75,22 +72,9 @@ class ResidualDeviceLaw(Controller):
     """
 
     drives = ("device",)
+    channel = "device"
     requires = ("peak_deck_disp", "ground_acc", "peak_pier_ductility")
-    state_fields = {"a_max": 0.0, "quiet_t": 0.0}
     features_names = DEVICE_FEATURES
-
-    def __init__(self, env: Any = None, passive: float = 0.0, theta: Sequence[float] | None = None,
-                 control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
-        self.theta0 = check_device_theta(np.zeros(len(DEVICE_FEATURES)) if theta is None else theta)
-        self.params = {"passive": check.number("passive", passive, low=0.0, high=1.0),
-                       "theta": self.theta0.tolist()}  # fmt: skip
-        super().__init__(env, **layout)
-        if control_dt is None:
-            if env is None:
-                raise TypeError("pass env or control_dt")
-            control_dt = env.unwrapped.control_dt
-        self.control_dt = check.positive("control_dt", control_dt)
-        self._theta = np.zeros((0, len(DEVICE_FEATURES)))
 
     @staticmethod
     def theta_map(x: np.ndarray) -> np.ndarray:
@@ -102,47 +86,21 @@ class ResidualDeviceLaw(Controller):
         t[hi] = THETA_UPPER[hi] - np.abs(THETA_UPPER[hi] - t[hi])
         return t
 
-    def _ensure(self, n: int) -> None:
-        if n != self._n_envs:
-            self._theta = np.tile(self.theta0, (n, 1))
-        super()._ensure(n)
-
-    def assign(self, n_rows: int, rows: np.ndarray, payloads: Sequence[Any], infos: Any) -> None:
-        """Rows ``rows`` start episodes whose payloads are their ``theta`` (None: the default)."""
-        self._ensure(int(n_rows))
-        for r, p in zip(np.asarray(rows).tolist(), payloads, strict=True):
-            self._theta[r] = self.theta0 if p is None else check_device_theta(p)
-
     def features(self, obs: np.ndarray) -> np.ndarray:
         """The feature matrix ``(n, len(DEVICE_FEATURES))`` of a batch (updates the running state)."""
-        ag = self.value(obs, "ground_acc")
-        st = self._state
-        np.maximum(st["a_max"], np.abs(ag), out=st["a_max"])
-        strong = np.abs(ag) >= QUIET_FRAC * st["a_max"]
-        st["quiet_t"][:] = np.where(strong, 0.0, st["quiet_t"] + self.control_dt)
+        released = self.released(self.value(obs, "ground_acc"))
         f = np.empty((obs.shape[0], len(DEVICE_FEATURES)))
         f[:, 0] = 1.0
-        f[:, 1] = np.minimum(st["a_max"] / (AG_REF_DEVICE * STANDARD_GRAVITY), 1.0)
+        f[:, 1] = np.minimum(self._state["a_max"] / (AG_REF_DEVICE * STANDARD_GRAVITY), 1.0)
         f[:, 2] = np.sqrt(f[:, 1])
         mu = obs[:, self._col["peak_pier_ductility"]]  # the entry's own value is the ductility [-]
         f[:, 3] = np.minimum(np.maximum(mu - 1.0, 0.0) / MU_SPAN, 1.0)
         f[:, 4] = np.minimum(np.abs(self.value(obs, "peak_deck_disp")) / U_PEAK_REF, 1.0)
-        f[:, 5] = (st["quiet_t"] >= QUIET).astype(float)
+        f[:, 5] = released
         return f
-
-    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        f = self.features(obs)
-        s = self.params["passive"] + np.einsum("ij,ij->i", self._theta, f)
-        return {"device": np.clip(s, 0.0, 1.0)}
 
 
 def check_device_theta(theta: Any) -> np.ndarray:
-    """``theta`` as a finite float array of ``len(DEVICE_FEATURES)``; ``ValueError`` naming it otherwise."""
-    try:
-        t = np.asarray(theta, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"theta must be {len(DEVICE_FEATURES)} numbers, got {theta!r}") from None
-    if t.shape != (len(DEVICE_FEATURES),) or not np.all(np.isfinite(t)):
-        raise ValueError(f"theta must be {len(DEVICE_FEATURES)} finite numbers (weights of {DEVICE_FEATURES}), "
-                         f"got {theta!r}")  # fmt: skip
-    return t
+    """``theta`` of :class:`ResidualDeviceLaw` (:func:`~agents.learn.law.check_weights` of
+    :data:`DEVICE_FEATURES`)."""
+    return check_weights(theta, DEVICE_FEATURES)

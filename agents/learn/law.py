@@ -48,43 +48,41 @@ QUIET = 3.0  # [s]
 QUIET_FRAC = 0.1  # [-]
 
 
-class ResidualFrictionLaw(Controller):
-    """``s = clip(s_passive + theta . f, 0, 1)`` on the bearing friction (module doc).
+class ResidualLaw(Controller):
+    """``s = clip(s_passive + theta . f, 0, 1)`` on the channel :attr:`channel`: the state,
+    the per-row weights and the level shared by :class:`ResidualFrictionLaw` and
+    :class:`~agents.learn.device_law.ResidualDeviceLaw` (subclasses set ``features_names``,
+    ``channel`` and implement :meth:`features`).
 
     Parameters
     ----------
     env : gymnasium.Env
-        A friction env (its observation layout and ``control_dt``).
+        An env with the law's channel (its observation layout and ``control_dt``).
     passive : float
         The passive level ``s_passive`` [-] in [0, 1] (``theta = 0`` holds it).
     theta : sequence of float, optional
-        The weights of :data:`FEATURES` [-] (default zeros), for rows with no payload.
+        The weights of ``features_names`` [-] (default zeros), for rows with no payload.
     control_dt : float, optional
         The control step [s]; default the env's.
     """
 
-    drives = ("friction",)
-    requires = ("deck_vel", "deck_disp", "ground_acc")
+    features_names: tuple[str, ...] = ()
+    channel = "friction"
     state_fields = {"a_max": 0.0, "quiet_t": 0.0}
-    features_names = FEATURES
 
     def __init__(self, env: Any = None, passive: float = 0.0, theta: Sequence[float] | None = None,
                  control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
-        self.theta0 = check_theta(np.zeros(len(FEATURES)) if theta is None else theta)
+        n = len(self.features_names)
+        self.theta0 = check_weights(np.zeros(n) if theta is None else theta, self.features_names)
         self.params = {"passive": check.number("passive", passive, low=0.0, high=1.0),
                        "theta": self.theta0.tolist()}  # fmt: skip
         super().__init__(env, **layout)
-        names = self.labels_like("bearing", "_sliding")
-        self._slides = [self._col[nm] for nm in names]
-        self._slide_scale = np.array([self._scale[nm] for nm in names])
-        if not self._slides:
-            raise ValueError("ResidualFrictionLaw needs the bearings' sliding entries (bearing<k>_sliding)")
         if control_dt is None:
             if env is None:
                 raise TypeError("pass env or control_dt")
             control_dt = env.unwrapped.control_dt
         self.control_dt = check.positive("control_dt", control_dt)
-        self._theta = np.zeros((0, len(FEATURES)))
+        self._theta = np.zeros((0, n))
 
     @staticmethod
     def theta_map(x: np.ndarray) -> np.ndarray:
@@ -100,15 +98,60 @@ class ResidualFrictionLaw(Controller):
         """Rows ``rows`` start episodes whose payloads are their ``theta`` (None: the default)."""
         self._ensure(int(n_rows))
         for r, p in zip(np.asarray(rows).tolist(), payloads, strict=True):
-            self._theta[r] = self.theta0 if p is None else check_theta(p)
+            self._theta[r] = self.theta0 if p is None else check_weights(p, self.features_names)
 
-    def features(self, obs: np.ndarray) -> np.ndarray:
-        """The feature matrix ``(n, len(FEATURES))`` of a batch (updates the running state)."""
-        ag = self.value(obs, "ground_acc")
+    def released(self, ag: np.ndarray) -> np.ndarray:
+        """Per row, 1.0 once ``|ag|`` has stayed below ``QUIET_FRAC`` x its running peak for
+        ``QUIET`` seconds, else 0.0 (updates the running peak ``a_max`` and the quiet time)."""
         st = self._state
         np.maximum(st["a_max"], np.abs(ag), out=st["a_max"])
         strong = np.abs(ag) >= QUIET_FRAC * st["a_max"]
         st["quiet_t"][:] = np.where(strong, 0.0, st["quiet_t"] + self.control_dt)
+        return (st["quiet_t"] >= QUIET).astype(float)
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """The feature matrix ``(n, len(features_names))`` of a batch (updates the running state)."""
+        raise NotImplementedError
+
+    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        f = self.features(obs)
+        s = self.params["passive"] + np.einsum("ij,ij->i", self._theta, f)
+        return {self.channel: np.clip(s, 0.0, 1.0)}
+
+
+class ResidualFrictionLaw(ResidualLaw):
+    """``s = clip(s_passive + theta . f, 0, 1)`` on the bearing friction (module doc).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        A friction env (its observation layout and ``control_dt``).
+    passive : float
+        The passive level ``s_passive`` [-] in [0, 1] (``theta = 0`` holds it).
+    theta : sequence of float, optional
+        The weights of :data:`FEATURES` [-] (default zeros), for rows with no payload.
+    control_dt : float, optional
+        The control step [s]; default the env's.
+    """
+
+    drives = ("friction",)
+    channel = "friction"
+    requires = ("deck_vel", "deck_disp", "ground_acc")
+    features_names = FEATURES
+
+    def __init__(self, env: Any = None, passive: float = 0.0, theta: Sequence[float] | None = None,
+                 control_dt: float | None = None, **layout: Any) -> None:  # fmt: skip
+        super().__init__(env, passive, theta, control_dt, **layout)
+        names = self.labels_like("bearing", "_sliding")
+        self._slides = [self._col[nm] for nm in names]
+        self._slide_scale = np.array([self._scale[nm] for nm in names])
+        if not self._slides:
+            raise ValueError("ResidualFrictionLaw needs the bearings' sliding entries (bearing<k>_sliding)")
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """The feature matrix ``(n, len(FEATURES))`` of a batch (updates the running state)."""
+        ag = self.value(obs, "ground_acc")
+        released = self.released(ag)
         v = np.abs(self.value(obs, "deck_vel"))
         slide = np.max(np.abs(obs[:, self._slides] * self._slide_scale), axis=1)
         f = np.empty((obs.shape[0], len(FEATURES)))
@@ -117,25 +160,25 @@ class ResidualFrictionLaw(Controller):
         f[:, 2] = np.minimum(v / V_REF, 1.0)
         f[:, 3] = np.minimum(np.abs(self.value(obs, "deck_disp")) / U_REF, 1.0)
         f[:, 4] = np.minimum(slide / SLIDE_REF, 1.0)
-        f[:, 5] = np.minimum(st["a_max"] / (AG_REF * STANDARD_GRAVITY), 1.0)
-        f[:, 6] = (st["quiet_t"] >= QUIET).astype(float)
+        f[:, 5] = np.minimum(self._state["a_max"] / (AG_REF * STANDARD_GRAVITY), 1.0)
+        f[:, 6] = released
         return f
 
-    def _levels(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        f = self.features(obs)
-        s = self.params["passive"] + np.einsum("ij,ij->i", self._theta, f)
-        return {"friction": np.clip(s, 0.0, 1.0)}
 
-
-def check_theta(theta: Any) -> np.ndarray:
-    """``theta`` as a finite float array of ``len(FEATURES)``; ``ValueError`` naming it otherwise."""
+def check_weights(theta: Any, names: Sequence[str]) -> np.ndarray:
+    """``theta`` as a finite float array of ``len(names)``; ``ValueError`` naming it otherwise."""
     try:
         t = np.asarray(theta, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"theta must be {len(FEATURES)} numbers, got {theta!r}") from None
-    if t.shape != (len(FEATURES),) or not np.all(np.isfinite(t)):
-        raise ValueError(f"theta must be {len(FEATURES)} finite numbers (weights of {FEATURES}), got {theta!r}")
+        raise ValueError(f"theta must be {len(names)} numbers, got {theta!r}") from None
+    if t.shape != (len(names),) or not np.all(np.isfinite(t)):
+        raise ValueError(f"theta must be {len(names)} finite numbers (weights of {tuple(names)}), got {theta!r}")
     return t
+
+
+def check_theta(theta: Any) -> np.ndarray:
+    """``theta`` of :class:`ResidualFrictionLaw` (:func:`check_weights` of :data:`FEATURES`)."""
+    return check_weights(theta, FEATURES)
 
 
 def law_class(channel: str) -> type:
@@ -158,7 +201,7 @@ def law_name(cls: type) -> str:
     return f"{cls.__module__}.{cls.__qualname__}"
 
 
-def load_law(folder: Any, env: Any) -> Controller:
+def load_law(folder: Any, env: Any) -> ResidualLaw:
     """The selected law of a run folder (``config.json`` of ``python -m agents.learn search``) on ``env``."""
     import json
     from pathlib import Path
