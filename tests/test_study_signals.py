@@ -41,7 +41,15 @@ def _start(cwd: Path, *args: str) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join((str(ROOT), str(ROOT / "tests"))), "MPLBACKEND": "Agg",
            "PYTHONUNBUFFERED": "1"}  # fmt: skip
     return subprocess.Popen([sys.executable, "-m", "fpb_env.cli", *args], cwd=cwd, env=env, text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
+                            preexec_fn=_terminal_sigint)  # fmt: skip
+
+
+def _terminal_sigint() -> None:
+    """The child's SIGINT as a terminal's shell leaves it (the default action). An ignored SIGINT
+    is inherited through exec, and Python then installs no KeyboardInterrupt handler: a pytest
+    worker that ran Ray's tests before had it ignored, and the study ran to its end (exit 0)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _wait_for(p: subprocess.Popen, fragment: str, timeout: float = 600.0) -> list[str]:
