@@ -53,27 +53,41 @@ def _best_on(task: Task, test: Sequence, refs: Mapping, grid, runner: BatchRunne
 def heldout(task: Task, test: Sequence, refs: Mapping, passive: float, thetas: Mapping[str, Sequence[float]],
             *, n_boot: int = N_BOOT, log=print) -> dict[str, Any]:  # fmt: skip
     """The held-out table (module doc); ``thetas``: ``{seed label: selected weights}``."""
-    names = [g.name for g in test]
-    cluster = {g.name: recording_of(g) for g in test}
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test) * (len(thetas) + 1)))
     law = law_class(task.channel)(runner.env.single_env, passive=passive)
     labels = ["passive", *thetas]
     vecs = [np.zeros(len(law.theta0)), *(np.asarray(t, dtype=float) for t in thetas.values())]
     specs = [EpisodeSpec(g, 0, None, v) for v in vecs for g in test]
     eps = runner.run(law, specs)
-    score, j1, j4 = {}, {}, {}
-    for k, lab in enumerate(labels):
-        part = eps[k * len(test):(k + 1) * len(test)]
-        score[lab] = np.array([task.score(e.measures, refs[e.record]) for e in part])
-        j1[lab] = np.array([e.measures["J1"] * inverse(refs[e.record]["isolated"]["J1"]) for e in part])
-        j4[lab] = np.array([e.measures["J4"] * inverse(refs[e.record]["isolated"]["J4"]) for e in part])
+    res = {lab: measures(task, refs, eps[k * len(test):(k + 1) * len(test)]) for k, lab in enumerate(labels)}
+    return table(task, test, refs, passive, res, n_boot=n_boot, log=log)
+
+
+def measures(task: Task, refs: Mapping, eps: Sequence) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per episode: the task's score, ``J1 / J1_iso`` and ``J4 / J4_iso``."""
+    sc = np.array([task.score(e.measures, refs[e.record]) for e in eps])
+    j1 = np.array([e.measures["J1"] * inverse(refs[e.record]["isolated"]["J1"]) for e in eps])
+    j4 = np.array([e.measures["J4"] * inverse(refs[e.record]["isolated"]["J4"]) for e in eps])
+    return sc, j1, j4
+
+
+def table(task: Task, test: Sequence, refs: Mapping, passive: float, res: Mapping[str, tuple], *,
+          n_boot: int = N_BOOT, log=print) -> dict[str, Any]:  # fmt: skip
+    """The held-out table (module doc) of measured rows ``res``: ``{"passive": (scores, J1/J1_iso,
+    J4/J4_iso), seed label: (...), ...}`` per test record, in ``test``'s order; the passive and the
+    causal ceilings are measured here."""
+    names = [g.name for g in test]
+    cluster = {g.name: recording_of(g) for g in test}
+    score = {k: v[0] for k, v in res.items()}
+    j1 = {k: v[1] for k, v in res.items()}
+    j4 = {k: v[2] for k, v in res.items()}
     log(f"learned and passive on {len(test)} test records: "
         + ", ".join(f"{k} {v.mean():.4f}" for k, v in score.items()))
     runner = BatchRunner(task.env_id, None, min(MAX_ROWS, len(test)), accumulate=False)
     b_label, b, b_j1 = _best_on(task, test, refs, passive_grid(task.channel, task.env_id), runner)
     c_label, c, c_j1 = _best_on(task, test, refs, causal(task.channel, task.env_id), runner)
     log(f"passive ceiling {b_label} {b.mean():.4f}; causal ceiling {c_label} {c.mean():.4f}")
-    seeds = list(thetas)
+    seeds = [k for k in res if k != "passive"]
     seed_mean = np.mean([score[s] for s in seeds], axis=0)
     keyed = {lab: {(n,): float(v) for n, v in zip(names, arr, strict=True)}
              for lab, arr in {**score, "seed mean": seed_mean, "b": b, "c": c}.items()}  # fmt: skip
